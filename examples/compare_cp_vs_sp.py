@@ -20,9 +20,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from cyclo_ocp import cli  # noqa: E402
-from cyclo_ocp.metrics import heave, uturn  # noqa: E402
-from cyclo_ocp.solve import solve_problem  # noqa: E402
+from cyclo_ocp.sim.metrics import energy_summary, heave, uturn  # noqa: E402
+from cyclo_ocp.spec import load_problem, solve_problem  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 PAIRS = {"U-turn at 0.1 m/s": ("uturn.yaml", "uturn_sp.yaml"), "heave 7 -> 10 m": ("heave.yaml", "heave_sp.yaml")}
@@ -30,19 +29,21 @@ PAIRS = {"U-turn at 0.1 m/s": ("uturn.yaml", "uturn_sp.yaml"), "heave 7 -> 10 m"
 
 def fly(name: str):
     path = ROOT / "problems" / name
-    problem = cli.load_problem(path)
-    prep, sol, ver, tr, _ = solve_problem(problem, str(path))
-    cfg = prep.model.config
+    problem = load_problem(path)
+    print(f"solving {name} ...", flush=True)
+    res = solve_problem(problem, str(path))
+    tr = res.trajectory
+    cfg = res.prepared.model.config
     L, D = cfg.hull.length_m.value, cfg.hull.diameter_m.value
-    e = float(np.trapezoid(tr.power.sum(axis=1), tr.t) / 3600.0)
+    e = energy_summary(tr)["energy_Wh"]
     if problem.manoeuvre.kind == "uturn":
         figs = uturn(tr, 180.0 - 1e-6, L, D)
         area, adv = figs["area_m2"], figs["advance_m"]
     else:
         figs = heave(tr, 3.0 - 1e-6)
         area, adv = float("nan"), figs["max_advance_m"]
-    return {"problem": name, "vehicle": prep.model.name, "optimal": bool(sol.success and ver["passed"]),
-            "time_s": sol.tf, "energy_Wh": e, "area_m2": area, "advance_m": adv}, tr
+    return {"problem": name, "vehicle": res.prepared.model.name, "optimal": res.ok,
+            "time_s": res.final_time_s, "energy_Wh": e, "area_m2": area, "advance_m": adv}, tr
 
 
 def main(argv=None) -> int:

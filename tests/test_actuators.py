@@ -6,10 +6,11 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from cyclo_ocp.model import RPM, build_model, get_model
+from cyclo_ocp.units import RPM
+from cyclo_ocp.vehicle.model import build_model, get_model
 from cyclo_ocp.physics import screw as screw_mod
 from cyclo_ocp.physics.fins import lift_coefficient, lift_slope
-from cyclo_ocp.vehicle_config import load_vehicle_config
+from cyclo_ocp.vehicle.config import load_vehicle_config
 
 
 def test_lift_slope_seed_eq12():
@@ -46,7 +47,7 @@ def test_screw_open_water_efficiency_in_table2_range():
 
 
 def test_straight_run_rpm_and_power_plausible():
-    from cyclo_ocp.trim import solve_trim
+    from cyclo_ocp.vehicle.trim import solve_trim
 
     m = get_model("explorer_sp")
     tr = solve_trim(m, 1.5, ["screw", "elevator", "rudder"], np.zeros(m.nu), (0, 0, 3))
@@ -93,7 +94,7 @@ def test_cp_slot_positions_moments_and_power():
         M_tot += np.cross(r, F) + np.array([0, -Q, 0])
         P_tot += P
     # the stopped screw (channel zero) still drags a little through its smoothed |n|
-    from cyclo_ocp.model import SCREW_EPS_REV
+    from cyclo_ocp.vehicle.model import SCREW_EPS_REV
     tau_screw, _ = screw_mod.screw_load(ca.DM(x[6:12]), 0.0, model.screw, 1025.0, SCREW_EPS_REV)
     expected = np.concatenate([F_tot, M_tot]) + np.array(tau_screw).ravel()
     assert np.allclose(np.array(tau).ravel(), expected, atol=1e-9)
@@ -113,7 +114,7 @@ def test_cp_layout_matches_the_paper():
 
 def test_every_coefficient_names_its_source():
     import yaml
-    from cyclo_ocp.vehicle_config import VEHICLE_DIR
+    from cyclo_ocp.vehicle.config import VEHICLE_DIR
 
     def walk(node, path=""):
         if isinstance(node, dict):

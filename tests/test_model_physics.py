@@ -8,13 +8,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from cyclo_ocp.model import DEG, RPM, build_model, get_model
+from cyclo_ocp.units import DEG, RPM
+from cyclo_ocp.vehicle.model import build_model, get_model
 from cyclo_ocp.physics.added_mass import lamb_k_factors
 from cyclo_ocp.physics.frames import rotation_body_to_ned
 from cyclo_ocp.physics.hydrostatics import hydrostatic_potential, restoring_forces
 from cyclo_ocp.physics.rigid_body import coriolis_from_mass
-from cyclo_ocp.simulation import simulate
-from cyclo_ocp.vehicle_config import load_vehicle_config
+from cyclo_ocp.sim.integrate import simulate
+from cyclo_ocp.vehicle.config import load_vehicle_config
 
 angles = st.floats(-math.pi, math.pi)
 speeds = st.floats(-3.0, 3.0)

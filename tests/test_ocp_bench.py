@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from cyclo_ocp import ocp_bench
+from cyclo_ocp.benchmarks import ocp_cases as ocp_bench
 
 
 def test_bench_cases_are_callables_for_every_problem_and_size():

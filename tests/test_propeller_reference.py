@@ -298,12 +298,3 @@ def test_fig9_inflow_raises_lift_lowers_thrust():
     assert (-moving["fz"]).mean() > (-still["fz"]).mean() + 2.0      # N
     assert moving["fx"].mean() < still["fx"].mean() - 2.0
     assert moving["fx"].max() < 0.8 * still["fx"].max()                # "thrust reduces drastically"
-
-
-def test_speed_per_point(uuv):
-    import time
-    omega, phase, v = _random_points(400, seed=5)
-    t0 = time.perf_counter()
-    evaluate_many(uuv, omega, phase, v.real, v.imag)
-    per_point = (time.perf_counter() - t0) / omega.size
-    assert per_point < 0.03                 # target a few ms; generous on a shared machine

@@ -4,16 +4,15 @@ from pathlib import Path
 
 import pytest
 
-from cyclo_ocp import cli
-from cyclo_ocp.reproduce import FIN_ROWS, evaluate_rows
-from cyclo_ocp.simulate import run_problem
+from cyclo_ocp.spec import load_problem, simulate_problem
+from cyclo_ocp.validation.rows import evaluate_rows, fin_rows
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
 @pytest.fixture(scope="module")
 def rows():
-    return {(r["problem"], r["quantity"]): r for r in evaluate_rows(FIN_ROWS)}
+    return {(r["problem"], r["quantity"]): r for r in evaluate_rows(fin_rows())}
 
 
 @pytest.mark.parametrize("problem", ["turning_circle_sp_1p0", "turning_circle_cp_7p5_sp_thrust"])
@@ -64,7 +63,9 @@ SIM_PROBLEMS = sorted(p for p in (ROOT / "problems").glob("*.yaml") if "simulati
 
 @pytest.mark.parametrize("path", SIM_PROBLEMS, ids=[p.stem for p in SIM_PROBLEMS])
 def test_every_shipped_problem_simulates(path):
-    problem = cli.load_problem(path, ["simulation.integrator=rk4"])
-    _, tr, figs = run_problem(problem, str(path))
-    assert tr.ok, tr.message
-    assert figs["kind"] == problem.manoeuvre.kind
+    problem = load_problem(path, ["simulation.integrator=rk4"])
+    res = simulate_problem(problem, str(path))
+    assert res.ok, res.trajectory.message
+    assert res.figures["kind"] == problem.manoeuvre.kind
+    if problem.manoeuvre.kind == "turning_circle":
+        assert res.figures["steady"], res.figures["message"]

@@ -10,11 +10,14 @@ Typical use::
 from .collocation import CollocationScheme, make_scheme, uniform_mesh
 from .problem import (OCP, ActuatorMap, Constraint, Objective, Scaling, corridor_constraint, ellipse_keep_out,
                       terminal_state_constraint, with_actuator_states)
-from .transcription import CollocationNLP, DirectCollocation, Solution, TrajectoryGuess
+from .refine import RefinementResult, solve_with_refinement
+from .solution import Solution, TrajectoryGuess
+from .transcription import CollocationNLP, DirectCollocation
 
 __all__ = [
     "OCP", "Objective", "Constraint", "Scaling", "ActuatorMap", "with_actuator_states",
     "terminal_state_constraint", "corridor_constraint", "ellipse_keep_out",
     "CollocationScheme", "make_scheme", "uniform_mesh",
     "DirectCollocation", "CollocationNLP", "Solution", "TrajectoryGuess",
+    "solve_with_refinement", "RefinementResult",
 ]

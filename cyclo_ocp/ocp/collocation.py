@@ -91,6 +91,16 @@ def legendre_gauss_radau_points(degree: int) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- bases
+def lagrange_factors(nodes, r: int, t):
+    """``l_r(t) = prod_{s != r} (t - z_s) / (z_r - z_s)`` for numbers, arrays or CasADi symbols."""
+    z = np.asarray(nodes, dtype=float)
+    out = 1.0
+    for s in range(z.size):
+        if s != r:
+            out = out * (t - z[s]) / (z[r] - z[s])
+    return out
+
+
 def lagrange_basis(nodes: np.ndarray, t: np.ndarray) -> np.ndarray:
     """Lagrange basis polynomials through ``nodes`` evaluated at ``t``.
 
@@ -101,12 +111,8 @@ def lagrange_basis(nodes: np.ndarray, t: np.ndarray) -> np.ndarray:
     """
     z = np.asarray(nodes, dtype=float)
     t = np.atleast_1d(np.asarray(t, dtype=float))
-    out = np.ones((t.size, z.size))
-    for r in range(z.size):
-        for s in range(z.size):
-            if s != r:
-                out[:, r] *= (t - z[s]) / (z[r] - z[s])
-    return out
+    return np.column_stack([np.broadcast_to(lagrange_factors(z, r, t), t.shape) for r in range(z.size)]) \
+        if z.size else np.ones((t.size, 0))
 
 
 def lagrange_basis_derivative(nodes: np.ndarray, t: np.ndarray) -> np.ndarray:

@@ -23,9 +23,10 @@ from typing import Callable
 import casadi as ca
 import numpy as np
 
-from .collocation import normalize_mesh
+from .collocation import lagrange_factors, normalize_mesh
 from .problem import OCP
-from .transcription import DirectCollocation, Solution
+from .solution import Solution
+from .transcription import DirectCollocation
 
 
 # --------------------------------------------------------------------------- error estimates
@@ -50,14 +51,7 @@ def _interval_integrator(ocp: OCP, sol: Solution, rtol: float, atol: float) -> c
     x, tau = ca.SX.sym("x", nx), ca.SX.sym("tau")
     h, U, p = ca.SX.sym("h"), ca.SX.sym("U", nu, n_un), ca.SX.sym("p", npar)
     if continuous:
-        basis = []
-        for r in range(n_un):  # symbolic Lagrange basis in tau
-            term = ca.SX(1)
-            for s in range(n_un):
-                if s != r:
-                    term = term * (tau - unodes[s]) / (unodes[r] - unodes[s])
-            basis.append(term)
-        u = U @ ca.vertcat(*basis)
+        u = U @ ca.vertcat(*[lagrange_factors(unodes, r, tau) for r in range(n_un)])
     else:
         u = U[:, 0]
     dae = {"x": x, "t": tau, "p": ca.vertcat(h, ca.vec(U), p), "ode": h * f(x, u, p)}
@@ -181,20 +175,26 @@ class RefinementResult:
     solution : Solution
         Last solution.
     converged : bool
-        True when the last error estimate is within the tolerance.
+        True when the last round was accepted (error within tol, or ``accept`` passed).
     history : list of dict
-        Per round: intervals, max_error, tf, objective, iterations, status.
+        Per round: round, intervals, max_error, tf, objective, iterations, status,
+        solve_time_s, and whatever ``accept`` returned.
+    accepted : dict
+        The last ``accept`` result (empty without ``accept``).
     """
 
     solution: Solution
     converged: bool
     history: list = field(default_factory=list)
+    accepted: dict = field(default_factory=dict)
 
 
 def solve_with_refinement(ocp: OCP, method: DirectCollocation, guess=None, tol: float = 1e-6,
                           error: str | Callable = "resimulation", max_rounds: int = 5,
-                          max_intervals: int = 400, strategy: str = "bisect") -> RefinementResult:
-    """Solve, estimate per-interval errors, refine and re-solve (warm-started) until within tol.
+                          max_intervals: int = 400, strategy: str = "bisect", scale=None,
+                          accept: Callable[[Solution], dict] | None = None,
+                          on_round: Callable[[dict], None] | None = None) -> RefinementResult:
+    """Solve, estimate per-interval errors, refine and re-solve (warm-started) until accepted.
 
     Parameters
     ----------
@@ -202,21 +202,46 @@ def solve_with_refinement(ocp: OCP, method: DirectCollocation, guess=None, tol: 
         Error estimate; a callable gets ``(solution, ocp)`` and returns shape (N,).
     max_rounds : int
         Maximum number of solves.
+    scale : array_like, optional
+        Per-state error scale for the built-in estimates (default the OCP scaling).
+    accept : callable, optional
+        ``accept(solution) -> dict`` with a boolean ``"passed"`` (for example a forward
+        re-simulation against verification tolerances). When given it decides
+        convergence, and the error estimate only says where to refine: the intervals
+        above ``tol``, or every interval when none is.
+    on_round : callable, optional
+        Called with each round's history entry (progress output).
     """
-    estimate = {"resimulation": resimulation_errors, "defect": defect_errors}.get(error, error)
+    estimate = {"resimulation": lambda s, o: resimulation_errors(s, o, scale=scale),
+                "defect": lambda s, o: defect_errors(s, o, scale=scale)}.get(error, error)
     if not callable(estimate):
         raise ValueError(f"unknown error estimate {error!r}")
-    history, sol, converged = [], None, False
-    for _ in range(int(max_rounds)):
+    history, sol, converged, verdict = [], None, False, {}
+    for r in range(int(max_rounds)):
         sol = method.solve(ocp, guess if sol is None else sol)
-        err = np.asarray(estimate(sol, ocp), float)
-        history.append(dict(intervals=sol.n_intervals, max_error=float(np.nanmax(err)), tf=sol.tf,
-                            objective=sol.objective, iterations=sol.iterations, status=sol.status))
-        converged = bool(np.all(err <= tol))
-        if converged or not sol.success:
+        entry = dict(round=r, intervals=sol.n_intervals, tf=sol.tf, objective=sol.objective,
+                     iterations=sol.iterations, status=sol.status, solve_time_s=sol.solve_time)
+        err = None
+        if accept is not None:
+            verdict = accept(sol) if sol.success else {"passed": False, "message": "not solved"}
+            entry.update(verdict)
+            converged = bool(verdict.get("passed"))
+        else:
+            err = np.asarray(estimate(sol, ocp), float)
+            entry["max_error"] = float(np.nanmax(err))
+            converged = bool(np.all(err <= tol))
+        history.append(entry)
+        if on_round is not None:
+            on_round(entry)
+        if converged or not sol.success or r == int(max_rounds) - 1 or sol.n_intervals >= max_intervals:
             break
+        if err is None:
+            err = np.asarray(estimate(sol, ocp), float)
         new_mesh = refine_mesh(sol.mesh, err, tol, max_intervals, strategy)
+        if new_mesh.size == sol.mesh.size and accept is not None:
+            # every interval meets the local estimate, yet the whole track does not verify
+            new_mesh = refine_mesh(sol.mesh, np.ones_like(sol.mesh), 0.0, max_intervals, "double")
         if new_mesh.size == sol.mesh.size:  # cap reached: nothing left to split
             break
         method = method.with_mesh(new_mesh)
-    return RefinementResult(sol, converged, history)
+    return RefinementResult(sol, converged, history, verdict)

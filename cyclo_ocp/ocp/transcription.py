@@ -39,297 +39,20 @@ the nodes; the polynomial may overshoot slightly in between.
 from __future__ import annotations
 
 import hashlib
-import json
-import os
-import shutil
-import subprocess
-import tempfile
 import time
-import warnings
-from dataclasses import dataclass, field, replace
-from pathlib import Path
+from dataclasses import dataclass, replace
 from typing import Callable
 
 import casadi as ca
 import numpy as np
 
-from .collocation import (CollocationScheme, hermite_cubic, lagrange_basis, lagrange_basis_derivative, make_scheme,
-                          normalize_mesh, uniform_mesh)
+from .collocation import lagrange_basis_derivative, make_scheme, normalize_mesh, uniform_mesh
+from .jit import maybe_jit
 from .problem import OCP, _box_scale, _vec
+from .solution import Solution, TrajectoryGuess, interp_columns
 
 CONTROL_MODES = ("constant", "continuous")
 DERIVATIVE_MODES = ("structured", "casadi")
-
-
-# =========================================================================== JIT compilation
-JIT_CACHE = Path(os.environ.get("CYCLO_OCP_JIT_CACHE", Path.home() / ".cache" / "cyclo_ocp" / "jit"))
-JIT_FLAGS = ("-O1", "-fPIC", "-shared")
-
-
-def _maybe_jit(fn: ca.Function) -> ca.Function:
-    """``fn`` compiled to a shared library (cached by a hash of its C code), else ``fn``.
-
-    The C code comes from CasADi's code generator; the library is built with the system C
-    compiler (``CC``, default ``cc``) and loaded with :func:`casadi.external`.
-    """
-    try:
-        JIT_CACHE.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryDirectory() as tmp:
-            cg = ca.CodeGenerator(f"{fn.name()}.c", {"with_header": False})
-            cg.add(fn)
-            cg.generate(tmp + os.sep)
-            src = Path(tmp, f"{fn.name()}.c").read_text()
-            key = hashlib.sha1((src + " ".join(JIT_FLAGS)).encode()).hexdigest()[:20]
-            lib = JIT_CACHE / f"{fn.name()}_{key}.so"
-            if not lib.exists():
-                c_file = Path(tmp, "src.c")
-                c_file.write_text(src)
-                tmp_lib = Path(tmp, "lib.so")
-                subprocess.run([os.environ.get("CC", "cc"), *JIT_FLAGS, str(c_file), "-o", str(tmp_lib), "-lm"],
-                               check=True, capture_output=True, timeout=3600)
-                shutil.move(str(tmp_lib), str(lib))
-        return ca.external(fn.name(), str(lib))
-    except (OSError, subprocess.SubprocessError, RuntimeError) as exc:  # no compiler: keep the VM
-        warnings.warn(f"JIT compilation of {fn.name()} failed ({exc}); using the CasADi VM")
-        return fn
-
-
-# =========================================================================== guesses
-@dataclass
-class TrajectoryGuess:
-    """Initial guess from time samples (e.g. a forward simulation).
-
-    Attributes
-    ----------
-    t : array_like, shape (n,)
-        Sample times (s), increasing, starting at 0.
-    x : array_like, shape (n, nx)
-        States at the samples.
-    u : array_like, shape (n, nu), optional
-        Controls at the samples (default: 0 clipped to the control bounds).
-    tf : float, optional
-        Final-time guess (s), default ``t[-1]``.
-
-    Samples are linearly interpolated onto the mesh after rescaling the time axis to the
-    guessed tf.
-    """
-
-    t: object
-    x: object
-    u: object = None
-    tf: float | None = None
-
-    @classmethod
-    def linear(cls, x0, xf, tf: float, u=None, n: int = 2) -> "TrajectoryGuess":
-        """Straight line from ``x0`` to ``xf`` over ``tf`` seconds (constant ``u``)."""
-        x0, xf = np.asarray(x0, float), np.asarray(xf, float)
-        s = np.linspace(0.0, 1.0, n)[:, None]
-        uu = None if u is None else np.tile(np.asarray(u, float).ravel(), (n, 1))
-        return cls(s[:, 0] * tf, x0 + s * (xf - x0), uu, tf)
-
-
-def _interp_columns(t_query, t_samples, values) -> np.ndarray:
-    """Linear interpolation of each column of ``values`` (n, k) at ``t_query``."""
-    values = np.asarray(values, float).reshape(len(t_samples), -1)
-    return np.column_stack([np.interp(t_query, t_samples, values[:, j]) for j in range(values.shape[1])]) \
-        if values.shape[1] else np.zeros((np.size(t_query), 0))
-
-
-# =========================================================================== solution
-@dataclass
-class Solution:
-    """Result of a collocation solve (all arrays in problem units, times in s).
-
-    Attributes
-    ----------
-    status : str
-        IPOPT ``return_status`` (e.g. ``'Solve_Succeeded'``, ``'Infeasible_Problem_Detected'``).
-    success : bool
-    objective : float
-        Unscaled objective value.
-    tf : float
-        Final time (s).
-    iterations : int
-    solve_time : float
-        IPOPT wall time (s), ``t_wall_total``.
-    function_time : float
-        Wall time in NLP function/derivative evaluations (s), sum of ``t_wall_nlp_*``.
-    scheme, degree, mesh, controls :
-        Mesh info: scheme name, degree, mesh fractions (N,), control mode.
-    t_mesh, x_mesh : numpy.ndarray, shapes (N+1,), (N+1, nx)
-    t_colloc, x_colloc : numpy.ndarray, shapes (N, m), (N, m, nx)
-        Collocation points and states there.
-    u : numpy.ndarray
-        ``'constant'``: (N, nu) per interval; ``'continuous'``: (N, n_unodes, nu) at the
-        control nodes ``t_u``.
-    t_u : numpy.ndarray
-        Interval start times (N,) or control node times (N, n_unodes).
-    xdot_ends : numpy.ndarray, shape (N, 2, nx)
-        f at each interval's start and end with that interval's control (Hermite
-        interpolation of Hermite-Simpson states).
-    lam_x, lam_g : numpy.ndarray
-        NLP multipliers (scaled NLP) for warm starts on the same mesh.
-    obj_scale : float
-        Objective scale used by the NLP.
-    signature : str
-        Hash of the NLP layout and scaling (multipliers are reused only when it matches).
-    """
-
-    status: str
-    success: bool
-    objective: float
-    tf: float
-    iterations: int
-    solve_time: float
-    function_time: float
-    scheme: str
-    degree: int
-    mesh: np.ndarray
-    controls: str
-    t_mesh: np.ndarray
-    x_mesh: np.ndarray
-    t_colloc: np.ndarray
-    x_colloc: np.ndarray
-    u: np.ndarray
-    t_u: np.ndarray
-    xdot_ends: np.ndarray
-    lam_x: np.ndarray | None = None
-    lam_g: np.ndarray | None = None
-    obj_scale: float = 1.0
-    signature: str = ""
-    build_time: float = 0.0
-    state_names: list = field(default_factory=list)
-    control_names: list = field(default_factory=list)
-
-    # ---- basic views ---------------------------------------------------------------
-    @property
-    def n_intervals(self) -> int:
-        return int(self.mesh.size)
-
-    @property
-    def nx(self) -> int:
-        return int(self.x_mesh.shape[1])
-
-    @property
-    def nu(self) -> int:
-        return int(self.u.shape[-1])
-
-    @property
-    def collocation(self) -> CollocationScheme:
-        return make_scheme(self.scheme, self.degree)
-
-    @property
-    def h(self) -> np.ndarray:
-        """Interval lengths (s)."""
-        return np.diff(self.t_mesh)
-
-    @property
-    def t(self) -> np.ndarray:
-        """All mesh and collocation times, sorted, duplicates removed (s)."""
-        return self._all_points()[0]
-
-    @property
-    def x(self) -> np.ndarray:
-        """States at :attr:`t`, shape (n, nx)."""
-        return self._all_points()[1]
-
-    def _all_points(self):
-        t = np.concatenate([self.t_mesh, self.t_colloc.ravel()])
-        x = np.vstack([self.x_mesh, self.x_colloc.reshape(-1, self.nx)])
-        order = np.argsort(t, kind="stable")
-        t, x = t[order], x[order]
-        keep = np.concatenate([[True], np.diff(t) > 1e-12 * max(self.tf, 1.0)])
-        return t[keep], x[keep]
-
-    # ---- interpolation -------------------------------------------------------------
-    def _locate(self, t):
-        t = np.clip(np.atleast_1d(np.asarray(t, float)), 0.0, self.tf)
-        k = np.clip(np.searchsorted(self.t_mesh, t, side="right") - 1, 0, self.n_intervals - 1)
-        h = self.h[k]
-        tau = np.clip((t - self.t_mesh[k]) / np.where(h > 0, h, 1.0), 0.0, 1.0)
-        return k, tau, h
-
-    def _state_poly(self, t):
-        k, tau, h = self._locate(t)
-        sch = self.collocation
-        if sch.name == "hermite-simpson":
-            return hermite_cubic(tau, self.x_mesh[k], self.x_mesh[k + 1],
-                                 self.xdot_ends[k, 0], self.xdot_ends[k, 1], h)
-        nodes_x = np.concatenate([self.x_mesh[:-1, None, :], self.x_colloc], axis=1)[k]  # (n, m+1, nx)
-        basis = lagrange_basis(sch.nodes, tau)
-        dbasis = lagrange_basis_derivative(sch.nodes, tau)
-        x = np.einsum("nr,nri->ni", basis, nodes_x)
-        xd = np.einsum("nr,nri->ni", dbasis, nodes_x) / h[:, None]
-        return x, xd
-
-    @staticmethod
-    def _shape_out(t, values):
-        return values[0] if np.ndim(t) == 0 else values
-
-    def state_at(self, t):
-        """State from the collocation polynomial of the interval containing ``t``.
-
-        Parameters
-        ----------
-        t : float or array_like
-            Time(s) in s, clipped to [0, tf].
-
-        Returns
-        -------
-        numpy.ndarray
-            Shape (nx,) for scalar t, else (n, nx).
-        """
-        return self._shape_out(t, self._state_poly(t)[0])
-
-    def state_derivative_at(self, t):
-        """Time derivative of the collocation polynomial (per s), same shapes as :meth:`state_at`."""
-        return self._shape_out(t, self._state_poly(t)[1])
-
-    def control_at(self, t):
-        """Control at ``t``: the interval value (``'constant'``, right-continuous) or the
-        interval's control polynomial (``'continuous'``). Shape (nu,) or (n, nu)."""
-        k, tau, _ = self._locate(t)
-        if self.controls == "constant":
-            return self._shape_out(t, self.u[k])
-        basis = lagrange_basis(self.collocation.unodes, tau)
-        return self._shape_out(t, np.einsum("nr,nri->ni", basis, self.u[k]))
-
-    # ---- serialisation -------------------------------------------------------------
-    def to_dict(self, multipliers: bool = True) -> dict:
-        """JSON-friendly dict (lists and scalars) for a ``solution.json`` warm start."""
-        out = {}
-        for name in self.__dataclass_fields__:
-            val = getattr(self, name)
-            if name in ("lam_x", "lam_g") and not multipliers:
-                val = None
-            if isinstance(val, np.ndarray):
-                val = val.tolist()
-            elif isinstance(val, (np.floating, np.integer, np.bool_)):
-                val = val.item()
-            out[name] = val
-        return out
-
-    @classmethod
-    def from_dict(cls, data: dict) -> "Solution":
-        """Inverse of :meth:`to_dict`."""
-        kw = dict(data)
-        for name in ("mesh", "t_mesh", "x_mesh", "t_colloc", "x_colloc", "u", "t_u", "xdot_ends"):
-            kw[name] = np.asarray(kw[name], dtype=float)
-        for name in ("lam_x", "lam_g"):
-            kw[name] = None if kw.get(name) is None else np.asarray(kw[name], dtype=float)
-        nx = kw["x_mesh"].shape[1] if kw["x_mesh"].ndim == 2 else 0
-        if kw["x_colloc"].size == 0:
-            kw["x_colloc"] = kw["x_colloc"].reshape(len(kw["mesh"]), -1, nx)
-        known = set(cls.__dataclass_fields__)
-        return cls(**{k: v for k, v in kw.items() if k in known})
-
-    def save(self, path) -> None:
-        """Write :meth:`to_dict` as JSON."""
-        Path(path).write_text(json.dumps(self.to_dict()))
-
-    @classmethod
-    def load(cls, path) -> "Solution":
-        return cls.from_dict(json.loads(Path(path).read_text()))
 
 
 # =========================================================================== progress callback
@@ -826,7 +549,7 @@ class CollocationNLP:
         nthreads = max(int(method.threads), 1)
 
         def mapped(fn, npt, jit=False):
-            fn = _maybe_jit(fn) if (jit and method.jit) else fn
+            fn = maybe_jit(fn) if (jit and method.jit) else fn
             return fn.map(npt, "thread", nthreads) if nthreads > 1 else fn.map(npt)
 
         Zs = [ca.reshape(ca.mtimes(S, wm), nx + nu, S.size1() // (nx + nu)) for S in Smats]
@@ -940,7 +663,7 @@ class CollocationNLP:
             xs = np.asarray(guess.x, float).reshape(ts.size, self.nx)
 
             def x_of(t, ts=ts, xs=xs, span=span, tf=tf):
-                return _interp_columns(ts[0] + np.asarray(t) / tf * span, ts, xs)
+                return interp_columns(ts[0] + np.asarray(t) / tf * span, ts, xs)
 
             if guess.u is None:
                 def u_of(t):
@@ -949,7 +672,7 @@ class CollocationNLP:
                 us = np.asarray(guess.u, float).reshape(ts.size, self.nu)
 
                 def u_of(t, ts=ts, us=us, span=span, tf=tf):
-                    return _interp_columns(ts[0] + np.asarray(t) / tf * span, ts, us)
+                    return interp_columns(ts[0] + np.asarray(t) / tf * span, ts, us)
 
         tl, tu = ocp.tf_bounds()
         tf = float(np.clip(tf, tl, tu)) if ocp.free_time else tl

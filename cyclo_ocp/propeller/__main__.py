@@ -16,7 +16,6 @@ accuracy bounds is still written, marked ``"status": "failed"``), 2 bad input.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 import traceback
@@ -64,11 +63,9 @@ def _out_dir(arg: str | None, default: str) -> Path:
 
 
 def _write_summary(out: Path, summary: dict) -> None:
-    from .map import _jsonable
+    from ..jsonable import write_json
     out.mkdir(parents=True, exist_ok=True)
-    with open(out / "summary.json", "w") as fh:
-        json.dump(_jsonable(summary), fh, indent=1)
-        fh.write("\n")
+    write_json(out / "summary.json", summary, indent=1)
 
 
 def _cmd_map(args, log) -> tuple[int, dict, str]:

@@ -39,6 +39,8 @@ from typing import Callable
 
 import numpy as np
 
+from ..jsonable import to_jsonable
+
 __all__ = [
     "RPM_MAX", "V_MAX", "ROTOR", "default_map_path", "reference_source_files",
     "reference_hash", "reference_provenance", "sample_envelope", "build_map",
@@ -128,33 +130,48 @@ def reference_source_files() -> list[Path]:
     return sorted(files)
 
 
+def _semantic_text(path: Path) -> str:
+    """What a reference file *means*, independent of where its code lives.
+
+    Python: every top-level definition and assignment as an AST dump with docstrings
+    removed, sorted by name (imports left out), so that moving a function to another
+    module, rewording a docstring or a comment does not make the map stale, while any
+    change to code does. YAML: the parsed data as canonical JSON (comments ignored).
+    """
+    if path.suffix in (".yaml", ".yml"):
+        import yaml
+        return json.dumps(yaml.safe_load(path.read_text()), sort_keys=True)
+    if path.suffix != ".py":
+        return hashlib.sha256(path.read_bytes()).hexdigest()
+    tree = ast.parse(path.read_text(), filename=str(path))
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if (isinstance(node, (ast.Module, ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)) and body
+                and isinstance(body[0], ast.Expr) and isinstance(getattr(body[0], "value", None), ast.Constant)
+                and isinstance(body[0].value.value, str)):
+            node.body = body[1:] or [ast.Pass()]
+    items = []
+    for node in tree.body:
+        if isinstance(node, (ast.Import, ast.ImportFrom)):
+            continue
+        name = getattr(node, "name", None) or ast.dump(node)[:200]
+        items.append((name, ast.dump(node, include_attributes=False)))
+    return "\n".join(f"{n}\0{d}" for n, d in sorted(items))
+
+
 def reference_hash() -> tuple[str, dict[str, str]]:
-    """sha256 over the reference-model files (paths relative to the package, line
-    endings normalised); returns (combined hex digest, {relative path: file digest})."""
-    h = hashlib.sha256()
+    """sha256 over the meaning of the reference-model files (see :func:`_semantic_text`).
+
+    Returns (combined hex digest, {relative path: digest}). The combined digest does not
+    depend on which file holds which definition, only on the definitions themselves.
+    """
     per: dict[str, str] = {}
+    parts = []
     for p in reference_source_files():
-        rel = p.relative_to(_PKG_ROOT).as_posix()
-        data = p.read_bytes().replace(b"\r\n", b"\n")
-        per[rel] = hashlib.sha256(data).hexdigest()
-        h.update(rel.encode() + b"\0" + data + b"\0")
-    return h.hexdigest(), per
-
-
-def _jsonable(x):
-    if isinstance(x, (str, int, float, bool)) or x is None:
-        return x
-    if isinstance(x, (np.floating, np.integer)):
-        return x.item()
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if dataclasses.is_dataclass(x):
-        return _jsonable(dataclasses.asdict(x))
-    return repr(x)
+        text = _semantic_text(p)
+        per[p.relative_to(_PKG_ROOT).as_posix()] = hashlib.sha256(text.encode()).hexdigest()
+        parts.extend(text.split("\n") if p.suffix == ".py" else [text])
+    return hashlib.sha256("\n".join(sorted(parts)).encode()).hexdigest(), per
 
 
 def rotor_parameters(rotor) -> dict:
@@ -164,7 +181,7 @@ def rotor_parameters(rotor) -> dict:
         d = dict(rotor)
     else:
         d = {k: v for k, v in vars(rotor).items() if not k.startswith("_")}
-    return _jsonable(d)
+    return to_jsonable(d)
 
 
 def reference_provenance(ref=None) -> dict:
@@ -173,7 +190,7 @@ def reference_provenance(ref=None) -> dict:
     version = None
     for attr in ("__version__", "VERSION", "MODEL_VERSION", "REFERENCE_VERSION"):
         if hasattr(ref, attr):
-            version = _jsonable(getattr(ref, attr))
+            version = to_jsonable(getattr(ref, attr))
             break
     return {"module": REFERENCE_MODULE, "version": version, "source_sha256": digest, "files": per}
 

@@ -28,4 +28,3 @@ cp_positions_source: >
   (0.56 m) is an estimate: hull radius 0.345 m plus half the 7 in blade span and a clearance.
   Diagonal pairs (1,4) and (2,3) spin in opposite senses (seed section 2.1); spin +1 is
   right-handed about body +y. The CP's own inertia and buoyancy are neglected (assumption 7).
-cp_force_map: {value: uuv, source: "the fitted surrogate of the Table 5 rotor (cyclo_ocp/data/propeller/cp_surrogate.json)"}

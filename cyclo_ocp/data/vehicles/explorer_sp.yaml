@@ -41,7 +41,7 @@ fin_defaults:
   cd0: {value: 0.012, source: "estimate: NACA 0025 profile drag at Re ~ 5e5 (Abbott & von Doenhoff 1959)"}
   oswald: {value: 0.9, source: "estimate: span efficiency of a low-AR fin"}
   cd90: {value: 1.2, source: "estimate: flat plate normal to the flow (Hoerner 1965)"}
-  deflection_effectiveness: {value: 0.785, source: "calibration: effective per commanded deflection of the cruciform planes (Issac 2011 X-tail model), fitted to Table 6: 5.9 deg rudder gives 22 m at 1.5 m/s (cyclo_ocp.calibration.fit_deflection_effectiveness); Table 6 7.5 deg / 17 m is the unfitted check"}
+  deflection_effectiveness: {value: 0.785, source: "calibration: effective per commanded deflection of the cruciform planes (Issac 2011 X-tail model), fitted to Table 6: 5.9 deg rudder gives 22 m at 1.5 m/s (cyclo_ocp.validation.calibration.fit_deflection_effectiveness); Table 6 7.5 deg / 17 m is the unfitted check"}
 
 fins:
   - {name: upper_rudder,   channel: rudder,     position_m: [-1.91, 0.0, -0.375], normal: [0.0, -1.0, 0.0]}

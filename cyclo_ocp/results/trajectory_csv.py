@@ -1,4 +1,4 @@
-"""Output files shared by the commands: trajectory.csv and the summary helpers."""
+"""trajectory.csv: time, the 12 states (SI), every control (SI), shaft power per propulsor."""
 
 from __future__ import annotations
 
@@ -6,11 +6,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .model import STATE_NAMES, STATE_UNITS
+from ..names import STATES
 
 
 def trajectory_columns(model, power_names) -> list[str]:
-    cols = ["t_s"] + [f"{n}_{u}" for n, u in zip(STATE_NAMES, STATE_UNITS)]
+    cols = ["t_s"] + [s.column for s in STATES]
     cols += [f"{c.name}_{c.unit}" for c in model.channels]
     cols += [f"power_{n}_W" for n in power_names] + ["power_total_W"]
     return cols

@@ -7,9 +7,14 @@ import math
 import numpy as np
 from scipy.spatial import ConvexHull
 
-from .simulation import Trajectory
+from ..units import J_PER_WH
+from .integrate import Trajectory
 
-WH = 3600.0
+# Steady turning: the two halves of the steady window agree to within these
+STEADY_REL = 0.02          # relative change of yaw rate and speed
+STEADY_ABS_RATE = 0.02     # deg/s
+STEADY_ABS_SPEED = 0.005   # m/s
+STEADY_MIN_TURN_DEG = 90.0  # a circle fitted to less than this arc is not a radius
 
 
 def fit_circle(x: np.ndarray, y: np.ndarray) -> tuple[float, float, float]:
@@ -28,14 +33,14 @@ def energy_summary(tr: Trajectory, until: float | None = None) -> dict:
         t, P = t[keep], P[keep]
     if P.size == 0 or len(t) < 2:
         return {"energy_Wh": 0.0, "energy_Wh_each": {}}
-    e = np.trapezoid(P, t, axis=0) / WH
+    e = np.trapezoid(P, t, axis=0) / J_PER_WH
     return {"energy_Wh": float(e.sum()), "energy_Wh_each": dict(zip(tr.power_names, map(float, e)))}
 
 
 def mean_power_each(tr: Trajectory, until: float) -> dict:
     """Time-averaged shaft power per propulsor over [0, until] (W)."""
     e = energy_summary(tr, until)["energy_Wh_each"]
-    return {k: v * WH / max(until, 1e-9) for k, v in e.items()}
+    return {k: v * J_PER_WH / max(until, 1e-9) for k, v in e.items()}
 
 
 def turning_circle(tr: Trajectory, steady_window_s: float) -> dict:
@@ -47,10 +52,13 @@ def turning_circle(tr: Trajectory, steady_window_s: float) -> dict:
     """
     keep = tr.t >= tr.t[-1] - steady_window_s
     X = tr.x[keep]
+    steady, why = steady_turn(tr.t[keep], X)
     _, _, R = fit_circle(X[:, 0], X[:, 1])
     u, v = X[:, 6], X[:, 7]
     out = {
-        "radius_m": R,
+        "steady": steady,
+        "message": why,
+        "radius_m": R if steady else None,
         "drift_deg": float(np.degrees(np.mean(np.arctan2(v, u)))),
         "yaw_rate_deg_s": float(np.degrees(np.mean(X[:, 11]))),
         "pitch_deg": float(np.degrees(np.mean(X[:, 4]))),
@@ -61,6 +69,25 @@ def turning_circle(tr: Trajectory, steady_window_s: float) -> dict:
     }
     out["power_W_each"] = dict(zip(tr.power_names, map(float, tr.power[keep].mean(axis=0)))) if tr.power.size else {}
     return out
+
+
+def steady_turn(t: np.ndarray, X: np.ndarray) -> tuple[bool, str]:
+    """Whether a window of a turn is steady: yaw rate and speed the same in both halves,
+    and enough of a circle swept for a fitted radius to mean something."""
+    if len(t) < 4 or t[-1] - t[0] <= 0:
+        return False, "steady window holds too few samples"
+    half = t < 0.5 * (t[0] + t[-1])
+    r = np.degrees(X[:, 11])
+    U = np.hypot(X[:, 6], X[:, 7])
+    r1, r2, U1, U2 = r[half].mean(), r[~half].mean(), U[half].mean(), U[~half].mean()
+    turned = float(np.degrees(abs(np.unwrap(X[:, 5])[-1] - X[0, 5])))
+    if abs(r2 - r1) > STEADY_REL * abs(r2) + STEADY_ABS_RATE:
+        return False, f"yaw rate still changing over the steady window ({r1:.3g} -> {r2:.3g} deg/s)"
+    if abs(U2 - U1) > STEADY_REL * abs(U2) + STEADY_ABS_SPEED:
+        return False, f"speed still changing over the steady window ({U1:.3g} -> {U2:.3g} m/s)"
+    if turned < STEADY_MIN_TURN_DEG:
+        return False, f"only {turned:.0f} deg of heading swept in the steady window (need {STEADY_MIN_TURN_DEG:.0f})"
+    return True, ""
 
 
 def hull_outline(x: np.ndarray, length: float, beam: float) -> np.ndarray:

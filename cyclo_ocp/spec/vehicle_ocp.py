@@ -14,14 +14,13 @@ import math
 import casadi as ca
 import numpy as np
 
-from ..model import DEG, VehicleModel
-from ..schema import STATE_KEYS, OCPSection
-from .problem import OCP, Objective, Scaling, corridor_constraint, ellipse_keep_out, with_actuator_states
+from ..names import STATE_INDEX, STATE_KEYS, STATE_TO_SI
+from ..ocp.problem import OCP, Objective, Scaling, corridor_constraint, ellipse_keep_out, with_actuator_states
+from ..units import DEG, J_PER_WH as WH
+from ..vehicle.model import VehicleModel
+from .schema import OCPSection
 
-STATE_TO_SI = {k: (DEG if k.endswith("_deg") or k.endswith("_deg_s") else 1.0) for k in STATE_KEYS}
-STATE_INDEX = {k: i for i, k in enumerate(STATE_KEYS)}
 STATE_SCALE = np.array([10, 10, 5, 0.5, 0.5, math.pi, 0.5, 0.5, 0.5, 0.2, 0.2, 0.2], dtype=float)
-WH = 3600.0
 
 
 class OCPSpecError(ValueError):

@@ -17,11 +17,26 @@ reference (z > z_ref) commands nose up.
 from __future__ import annotations
 
 import dataclasses
+from dataclasses import dataclass
 from functools import lru_cache
 
 import casadi as ca
 
-from .model import DEG, VehicleModel
+from ..units import DEG
+from .model import VehicleModel
+
+
+@dataclass(frozen=True)
+class AutopilotSettings:
+    """Gains and limits of the depth autopilot (edge units as named)."""
+
+    depth_m: float
+    channels: tuple[str, ...] = ("elevator_deg",)
+    k_depth_deg_per_m: float = 5.0
+    max_pitch_deg: float = 15.0
+    k_pitch: float = 3.0           # plane rad per rad of pitch error
+    k_pitch_rate_s: float = 3.0    # plane rad per rad/s of pitch rate
+    pitch_trim_rad: float = 0.0    # the trim's pitch, about which the law acts
 
 
 def depth_autopilot_law(x, settings, delta_max: float):
@@ -34,21 +49,13 @@ def depth_autopilot_law(x, settings, delta_max: float):
     return delta_max * ca.tanh(raw / delta_max)
 
 
-def closed_loop(model: VehicleModel, settings) -> VehicleModel:
-    """Cached :func:`build_closed_loop` (calibration loops fly the same problem many times)."""
-    # pitch_trim_rad is excluded from the dump (not a user field), so it keys separately
-    return _closed_loop_cached(model, settings.model_dump_json(), settings.pitch_trim_rad)
-
-
 @lru_cache(maxsize=32)
-def _closed_loop_cached(model: VehicleModel, settings_json: str, pitch_trim_rad: float) -> VehicleModel:
-    from .schema import Autopilot
-
-    settings = Autopilot.model_validate_json(settings_json).model_copy(update={"pitch_trim_rad": pitch_trim_rad})
+def closed_loop(model: VehicleModel, settings: AutopilotSettings) -> VehicleModel:
+    """Cached :func:`build_closed_loop` (calibration loops fly the same problem many times)."""
     return build_closed_loop(model, settings)
 
 
-def build_closed_loop(model: VehicleModel, settings) -> VehicleModel:
+def build_closed_loop(model: VehicleModel, settings: AutopilotSettings) -> VehicleModel:
     """The model with the autopilot adding to its plane channels.
 
     Returns a copy whose ``f`` and ``loads`` take the feed-forward controls and whose

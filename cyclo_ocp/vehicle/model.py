@@ -21,17 +21,14 @@ from typing import Callable
 import casadi as ca
 import numpy as np
 
-from .physics import added_mass, cycloidal, fins, frames, hull, hydrostatics, rigid_body, screw
-from .vehicle_config import VehicleConfig, hull_strips, load_vehicle_config
+from ..names import NX
+from ..physics import added_mass, cycloidal, fins, frames, hull, hydrostatics, rigid_body, screw
+from ..units import DEG, RPM
+from .config import VehicleConfig, hull_strips, load_vehicle_config
 
-STATE_NAMES = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")
-STATE_UNITS = ("m", "m", "m", "rad", "rad", "rad", "m_s", "m_s", "m_s", "rad_s", "rad_s", "rad_s")
-NX = 12
 SPEED_EPS = 0.01      # m/s: smoothing of |.| in drag terms, far below any speed of interest
 SCREW_EPS_REV = 1e-3  # rev/s: smoothing of |n|; a stopped screw then drags 2 % of the hull drag at most
 
-DEG = math.pi / 180.0
-RPM = 2.0 * math.pi / 60.0
 
 
 @dataclass(frozen=True)
@@ -186,7 +183,7 @@ def _channels(cfg: VehicleConfig) -> list[ControlChannel]:
 
 
 def _default_force_map() -> Callable:
-    from .propeller.surrogate import load_surrogate  # imported lazily: only CP vehicles need it
+    from ..propeller.surrogate import load_surrogate  # imported lazily: only CP vehicles need it
 
     return load_surrogate().casadi_eval
 

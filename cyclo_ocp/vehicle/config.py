@@ -16,7 +16,7 @@ import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-VEHICLE_DIR = Path(__file__).parent / "data" / "vehicles"
+VEHICLE_DIR = Path(__file__).resolve().parent.parent / "data" / "vehicles"
 
 
 class _Strict(BaseModel):
@@ -67,11 +67,6 @@ class SPosVec3(_Strict):
 
 class SInt(_Strict):
     value: int = Field(ge=1)
-    source: str = Field(min_length=1)
-
-
-class SName(_Strict):
-    value: str
     source: str = Field(min_length=1)
 
 
@@ -167,7 +162,6 @@ class VehicleConfig(_Strict):
     screw: Screw | None = None
     cps: list[CPSpec] = []
     cp_positions_source: str = ""
-    cp_force_map: SName | None = None
     controls: ControlLimits
 
 

@@ -15,7 +15,7 @@ with the real CP surrogate and with a small stand-in force map (profiling only) 
 how much of the evaluation time the surrogate takes.
 
 Environment: ``CYCLO_OCP_BENCH_JIT=0`` solves ours without compiling the point functions
-(default: compiled, cached under :data:`cyclo_ocp.ocp.transcription.JIT_CACHE`; the first
+(default: compiled, cached under :data:`cyclo_ocp.ocp.jit.JIT_CACHE`; the first
 run pays the compilation, reported in ``ours_build_s``).
 """
 
@@ -30,7 +30,7 @@ import numpy as np
 
 PROBLEMS = ("heave", "uturn", "heave_sp", "uturn_sp")
 SIZES = (25, 50, 100)
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 
 # --------------------------------------------------------------------------- set-up
@@ -39,30 +39,18 @@ def problem_setup(name: str, force_map=None):
 
     ``force_map`` replaces the CP surrogate (profiling only).
     """
-    from . import cli
-    from .ocp.transcription import TrajectoryGuess
-    from .ocp.vehicle_ocp import build_vehicle_ocp
-    from .runner import prepare
-    from .solve import initial_guess
+    from ..spec import load_problem, prepare
+    from ..spec.solve import build_ocp
 
     where = str(ROOT / "problems" / f"{name}.yaml")
-    problem = cli.load_problem(where)
+    problem = load_problem(where)
     prep = prepare(problem, where)
     if force_map is not None:
         from dataclasses import replace as dc_replace
 
-        from .model import build_model
+        from ..vehicle.model import build_model
         prep = dc_replace(prep, model=build_model(prep.model.config, force_map=force_map))
-    spec = problem.ocp
-    tf_guess = spec.final_time_s or spec.final_time_guess_s or \
-        (problem.simulation.duration_s if problem.simulation else float(np.mean(spec.final_time_bounds_s)))
-    guess = initial_guess(problem, prep, spec, tf_guess)
-    e_guess = None
-    if isinstance(guess, TrajectoryGuess) and guess.u is not None:
-        cur = np.tile(np.asarray(problem.environment.current_m_s, float)[:, None], (1, len(guess.t)))
-        _, pw = prep.model.loads.map(len(guess.t))(np.asarray(guess.x).T, np.asarray(guess.u).T, cur)
-        e_guess = float(np.trapezoid(np.array(pw).sum(axis=0), guess.t))
-    ocp = build_vehicle_ocp(prep.model, spec, prep.x0, problem.environment.current_m_s, tf_guess, e_guess)
+    ocp, guess = build_ocp(problem, prep, where)
     return problem, prep, ocp, guess
 
 
@@ -93,7 +81,7 @@ def _split(stats: dict) -> tuple[float, float]:
 # --------------------------------------------------------------------------- the two solvers
 def solve_ours(ocp, guess, problem, N: int, jit: bool | None = None) -> dict:
     """Solve with cyclo_ocp's DirectCollocation; a flat dict of figures (prefix ``ours_``)."""
-    from .ocp.transcription import DirectCollocation
+    from ..ocp.transcription import DirectCollocation
 
     if jit is None:
         jit = os.environ.get("CYCLO_OCP_BENCH_JIT", "1") != "0"
@@ -123,7 +111,7 @@ def solve_rockit(ocp, guess, problem, N: int) -> dict:
     import casadi as ca
     import rockit
 
-    from .ocp.transcription import DirectCollocation
+    from ..ocp.transcription import DirectCollocation
 
     if ocp.actuators is not None or ocp.objective.control_rate_weights is not None:
         raise NotImplementedError("rockit comparison covers plain vehicle OCPs only")

@@ -15,7 +15,8 @@ from typing import Callable
 import casadi as ca
 import numpy as np
 
-from .model import NX, VehicleModel
+from ..names import NX
+from ..vehicle.model import VehicleModel
 
 DIVERGED_SPEED = 50.0  # m/s: far beyond anything the vehicle can reach; a sign of blow-up
 

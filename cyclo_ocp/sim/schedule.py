@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
+import difflib
 from dataclasses import dataclass
 
 import numpy as np
 
-from .model import VehicleModel
-from .schema import Controls
+from ..vehicle.model import VehicleModel
 
 
 class ScheduleError(ValueError):
@@ -47,23 +47,27 @@ class ControlSchedule:
         return np.unique(np.concatenate(self.times))
 
 
-def build_schedule(controls: Controls, model: VehicleModel, u0: np.ndarray) -> ControlSchedule:
+def build_schedule(keyframes: list[tuple[float, dict]], interpolation: str, model: VehicleModel,
+                   u0: np.ndarray) -> ControlSchedule:
     """Turn keyframes into a ``ControlSchedule``, checking keys and bounds.
 
     Parameters
     ----------
-    controls : the problem's ``controls`` section
+    keyframes : ``(t_s, {control key: value in edge units})`` in time order
+    interpolation : ``"constant"`` (hold) or ``"linear"`` between keyframes
     model : the vehicle, whose channels name the allowed keys and their limits
     u0 : initial SI controls (from the trim, or zero)
     """
     keys = {c.key: j for j, c in enumerate(model.channels)}
     times = [[0.0] for _ in model.channels]
     values = [[float(u0[j])] for j in range(model.nu)]
-    for i, frame in enumerate(controls.schedule):
-        for key, raw in frame.values().items():
+    for i, (t_s, frame) in enumerate(keyframes):
+        for key, raw in frame.items():
             where = f"controls.schedule.{i}.{key}"
             if key not in keys:
-                raise ScheduleError(where, f"unknown control for {model.name} (known: {', '.join(keys)})")
+                close = difflib.get_close_matches(key, list(keys), n=1, cutoff=0.6)
+                hint = f"; did you mean {close[0]}?" if close else f" (known: {', '.join(keys)})"
+                raise ScheduleError(where, f"unknown control for {model.name}{hint}")
             try:
                 val = float(raw)
             except (TypeError, ValueError):
@@ -76,10 +80,10 @@ def build_schedule(controls: Controls, model: VehicleModel, u0: np.ndarray) -> C
             if not ch.lower - 1e-12 <= si <= ch.upper + 1e-12:
                 raise ScheduleError(where, f"{val} is outside the vehicle's limits "
                                            f"[{ch.lower / ch.to_si:g}, {ch.upper / ch.to_si:g}]")
-            if frame.t_s == 0.0 and times[j] == [0.0]:
+            if t_s == 0.0 and times[j] == [0.0]:
                 values[j][0] = si
             else:
-                times[j].append(frame.t_s)
+                times[j].append(t_s)
                 values[j].append(si)
     return ControlSchedule([np.array(t) for t in times], [np.array(v) for v in values],
-                           controls.interpolation)
+                           interpolation)

@@ -17,13 +17,29 @@ def _save(fig, path: Path):
     plt.close(fig)
 
 
+def _legend_outside(ax) -> None:
+    """Legend to the right of the axes, where it can never cover the data."""
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
+
+
+def _min_span(ax, east, north, span: float) -> None:
+    """Keep at least ``span`` metres visible on each plan-view axis, so that a track of
+    a metre (a heave's surge advance) is seen at a readable scale around the hull."""
+    for data, setter in ((east, ax.set_xlim), (north, ax.set_ylim)):
+        lo, hi = float(np.min(data)), float(np.max(data))
+        if hi - lo < span:
+            mid = 0.5 * (lo + hi)
+            setter(mid - 0.6 * span, mid + 0.6 * span)
+
+
 def plot_trajectory(tr, model, out_dir: Path, title: str = "", extra_tracks=()) -> list[str]:
     """Write plan.png, depth.png, attitude.png, speeds.png, controls.png (and power.png)."""
     out_dir = Path(out_dir)
     t, X = tr.t, tr.x
     files = []
 
-    fig, ax = plt.subplots(figsize=(6, 6))
+    fig, ax = plt.subplots(figsize=(7.5, 6))
     ax.plot(X[:, 1], X[:, 0], label=title or "track")
     for label, xy in extra_tracks:
         ax.plot(xy[:, 1], xy[:, 0], "--", label=label)
@@ -36,17 +52,19 @@ def plot_trajectory(tr, model, out_dir: Path, title: str = "", extra_tracks=()) 
     ax.set_xlabel("east y (m)")
     ax.set_ylabel("north x (m)")
     ax.set_aspect("equal", adjustable="datalim")
+    _min_span(ax, X[:, 1], X[:, 0], L)
     ax.set_title("plan view" + (f": {title}" if title else ""))
     ax.grid(True)
-    ax.legend(loc="best", fontsize=8)
+    _legend_outside(ax)
     _save(fig, out_dir / "plan.png")
     files.append("plan.png")
 
-    fig, ax = plt.subplots(2, 1, figsize=(7, 6))
+    fig, ax = plt.subplots(2, 1, figsize=(8.5, 6))
     ax[0].plot(t, X[:, 2])
     ax[0].invert_yaxis()
     ax[0].set_ylabel("depth z (m)")
     ax[0].set_xlabel("time (s)")
+    ax[0].set_title("depth over time")
     ax[0].grid(True)
     horiz = np.hypot(X[:, 0] - X[0, 0], X[:, 1] - X[0, 1])
     ax[1].plot(horiz, X[:, 2])
@@ -54,32 +72,39 @@ def plot_trajectory(tr, model, out_dir: Path, title: str = "", extra_tracks=()) 
     ax[1].set_xlabel("horizontal distance from start (m)")
     ax[1].set_ylabel("depth z (m)")
     ax[1].set_aspect("equal", adjustable="datalim")
+    ax[1].set_title("depth against distance travelled")
     ax[1].grid(True)
     _save(fig, out_dir / "depth.png")
     files.append("depth.png")
 
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig, ax = plt.subplots(figsize=(8.5, 4))
     for k, name in ((3, "roll"), (4, "pitch"), (5, "yaw")):
-        ax.plot(t, np.degrees(np.unwrap(X[:, k]) if k == 5 else X[:, k]), label=f"{name} (deg)")
+        ax.plot(t, np.degrees(np.unwrap(X[:, k]) if k == 5 else X[:, k]), label=name)
     ax.set_xlabel("time (s)")
+    ax.set_ylabel("angle (deg)")
+    ax.set_title("attitude (zyx Euler angles)")
     ax.grid(True)
-    ax.legend()
+    _legend_outside(ax)
     _save(fig, out_dir / "attitude.png")
     files.append("attitude.png")
 
-    fig, ax = plt.subplots(2, 1, figsize=(7, 6))
-    for k, name in ((6, "u"), (7, "v"), (8, "w")):
-        ax[0].plot(t, X[:, k], label=f"{name} (m/s)")
-    for k, name in ((9, "p"), (10, "q"), (11, "r")):
-        ax[1].plot(t, np.degrees(X[:, k]), label=f"{name} (deg/s)")
+    fig, ax = plt.subplots(2, 1, figsize=(8.5, 6))
+    for k, name in ((6, "surge u"), (7, "sway v"), (8, "heave w")):
+        ax[0].plot(t, X[:, k], label=name)
+    for k, name in ((9, "roll rate p"), (10, "pitch rate q"), (11, "yaw rate r")):
+        ax[1].plot(t, np.degrees(X[:, k]), label=name)
+    ax[0].set_ylabel("speed (m/s)")
+    ax[0].set_title("body-frame velocities")
+    ax[1].set_ylabel("rate (deg/s)")
+    ax[1].set_title("body-frame angular rates")
     for a in ax:
         a.grid(True)
-        a.legend()
+        _legend_outside(a)
         a.set_xlabel("time (s)")
     _save(fig, out_dir / "speeds.png")
     files.append("speeds.png")
 
-    fig, ax = plt.subplots(2, 1, figsize=(7, 6))
+    fig, ax = plt.subplots(2, 1, figsize=(9.5, 6))
     for j, c in enumerate(model.channels):
         a = ax[1] if c.unit == "rad_s" else ax[0]
         if c.name.endswith("_phase"):
@@ -90,25 +115,32 @@ def plot_trajectory(tr, model, out_dir: Path, title: str = "", extra_tracks=()) 
         a2 = ax[0].twinx()
         for j, c in phases:
             a2.plot(t, np.degrees(tr.u[:, j]) % 360, ":", label=c.key)
-        a2.set_ylabel("phase (deg)")
-        a2.legend(loc="lower right", fontsize=7)
-    ax[0].set_ylabel("planes (deg)")
-    ax[1].set_ylabel("propulsors (rpm)")
+        a2.set_ylabel("CP phase (deg, dotted)")
+        a2.set_ylim(0, 360)
+        a2.legend(loc="upper left", bbox_to_anchor=(1.12, 0.45), fontsize=7, frameon=False)
+    ax[0].set_ylabel("plane deflection (deg)")
+    ax[0].set_title("planes" + (" and CP phases" if phases else ""))
+    ax[1].set_ylabel("shaft speed (rpm)")
+    ax[1].set_title("propulsors")
     for a in ax:
         a.grid(True)
-        a.legend(loc="upper right", fontsize=7)
+        if a.get_legend_handles_labels()[0]:
+            a.legend(loc="upper left", bbox_to_anchor=(1.12 if (phases and a is ax[0]) else 1.01, 1.0),
+                     fontsize=7, frameon=False)
         a.set_xlabel("time (s)")
     _save(fig, out_dir / "controls.png")
     files.append("controls.png")
 
     if tr.power.size:
-        fig, ax = plt.subplots(figsize=(7, 4))
+        fig, ax = plt.subplots(figsize=(8.5, 4))
         for j, name in enumerate(tr.power_names):
-            ax.plot(t, tr.power[:, j], label=f"{name} (W)")
-        ax.plot(t, tr.power.sum(axis=1), "k--", label="total (W)")
+            ax.plot(t, tr.power[:, j], label=name)
+        ax.plot(t, tr.power.sum(axis=1), "k--", label="total")
         ax.set_xlabel("time (s)")
+        ax.set_ylabel("shaft power (W)")
+        ax.set_title("shaft power per propulsor")
         ax.grid(True)
-        ax.legend()
+        _legend_outside(ax)
         _save(fig, out_dir / "power.png")
         files.append("power.png")
     return files

@@ -8,19 +8,15 @@ from __future__ import annotations
 
 from scipy.optimize import brentq
 
-from .cli import load_problem
-from .simulate import run_problem
-
-PROBLEM_DIR = "problems"
+from ..spec import load_problem, simulate_problem
 
 
 def turning_radius(problem_file: str, sets: list[str]) -> dict:
     """Fly a turning-circle problem with overrides and return its figures."""
-    pb = load_problem(problem_file, sets)
-    _, tr, figs = run_problem(pb, problem_file)
-    if not tr.ok:
-        raise RuntimeError(f"{problem_file}: {tr.message}")
-    return figs
+    res = simulate_problem(load_problem(problem_file, sets), problem_file)
+    if not res.ok:
+        raise RuntimeError(f"{problem_file}: {res.trajectory.message}")
+    return res.figures
 
 
 def fit_deflection_effectiveness(problem_file: str = "problems/turning_circle_cp_5p9_sp_thrust.yaml",

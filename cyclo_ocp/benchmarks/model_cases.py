@@ -1,0 +1,88 @@
+"""Model and simulator benchmark cases for ``python -m cyclo_ocp.bench``."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+
+def _best_of(fn, repeat: int = 5) -> float:
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def bench_turning_circle(duration: float = 100.0, dt: float = 0.05) -> dict:
+    """100 s of a 1.5 m/s turning circle: RK4 (fixed step, one mapaccum call) vs CVODES."""
+    from ..sim.integrate import simulate
+    from ..units import DEG, RPM
+    from ..vehicle.model import get_model
+
+    t0 = time.perf_counter()
+    model = get_model("explorer_sp")
+    build_s = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    get_model("explorer_sp")
+    rebuild_s = time.perf_counter() - t1
+    x0 = np.zeros(12)
+    x0[2], x0[6] = 3.0, 1.5
+    u = model.control_vector(screw=173 * RPM, rudder=5.3 * DEG, elevator=4.2 * DEG)
+    ctrl = lambda t: np.tile(u[:, None], (1, np.size(t)))  # noqa: E731
+    simulate(model, x0, ctrl, duration, dt, "rk4")  # warm the cached roll-out
+    rk4 = _best_of(lambda: simulate(model, x0, ctrl, duration, dt, "rk4"))
+    cv = _best_of(lambda: simulate(model, x0, ctrl, duration, dt, "cvodes"), 2)
+    return {"case": "turning_circle_100s", "model_build_s": build_s, "cached_model_lookup_s": rebuild_s,
+            "rk4_s": rk4, "cvodes_s": cv, "rk4_x_real_time": duration / rk4,
+            "cvodes_x_real_time": duration / cv, "rk4_speedup_over_cvodes": cv / rk4, "target_x_real_time": 1000}
+
+
+def _model_eval_jac_us(model, repeats: int = 2000) -> tuple[float, int]:
+    """Median cost (us) of f(x, u) plus its full Jacobian, and the SX instruction count."""
+    import casadi as ca
+
+    x = ca.SX.sym("x", 12)
+    u = ca.SX.sym("u", model.nu)
+    xdot = model.f(x, u, ca.DM.zeros(3))
+    fj = ca.Function("fj", [x, u], [xdot, ca.jacobian(xdot, ca.vertcat(x, u))])
+    rng = np.random.default_rng(0)
+    ts = []
+    for _ in range(repeats):
+        xv = np.concatenate([rng.uniform(-1, 1, 6), rng.uniform(-0.5, 0.5, 6)])
+        uv = rng.uniform(-1, 1, model.nu) * np.minimum(np.abs(model.upper_bounds()), 10.0)
+        t0 = time.perf_counter()
+        fj(xv, uv)
+        ts.append(time.perf_counter() - t0)
+    return float(np.median(ts)) * 1e6, int(fj.n_instructions())
+
+
+def bench_cp_surrogate() -> dict:
+    """Four-CP surrogate eval + Jacobian against the rest of the vehicle model, and the
+    reference blade-element model per operating point (seed issue 3, section 5)."""
+    from ..propeller.reference import evaluate_many, load_rotor
+    from ..propeller.surrogate import bench_surrogate
+    from ..vehicle.model import get_model
+
+    sur = bench_surrogate()
+    hull_us, hull_ins = _model_eval_jac_us(get_model("explorer_sp"))
+    cp_us, cp_ins = _model_eval_jac_us(get_model("explorer_cp"))
+    rotor = load_rotor("uuv")
+    n = 200
+    rng = np.random.default_rng(1)
+    om, ph = rng.uniform(-36.6, 36.6, n), rng.uniform(0, 2 * np.pi, n)
+    vx, vz = rng.uniform(-1, 1, n), rng.uniform(-1, 1, n)
+    t0 = time.perf_counter()
+    evaluate_many(rotor, om, ph, vx, vz)
+    ref_ms = (time.perf_counter() - t0) / n * 1e3
+    return {"case": "cp_surrogate", "terms": sur.get("terms"), "surrogate4_eval_jac_us": sur["eval_jac_us"],
+            "fin_vehicle_eval_jac_us": hull_us, "cp_vehicle_eval_jac_us": cp_us,
+            "surrogate4_over_fin_vehicle": sur["eval_jac_us"] / hull_us,
+            "surrogate_share_of_cp_vehicle": 1.0 - hull_ins / max(cp_ins, 1),
+            "reference_ms_per_point": ref_ms, "reference_map_20k_points_min": ref_ms * 20000 / 60000}
+
+
+def bench_cases() -> dict:
+    return {"turning_circle": bench_turning_circle, "cp_surrogate": bench_cp_surrogate}

@@ -1,0 +1,247 @@
+"""Initial guesses and the :class:`Solution` of a collocation solve (with its interpolants)."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .collocation import CollocationScheme, hermite_cubic, lagrange_basis, lagrange_basis_derivative, make_scheme
+
+@dataclass
+class TrajectoryGuess:
+    """Initial guess from time samples (e.g. a forward simulation).
+
+    Attributes
+    ----------
+    t : array_like, shape (n,)
+        Sample times (s), increasing, starting at 0.
+    x : array_like, shape (n, nx)
+        States at the samples.
+    u : array_like, shape (n, nu), optional
+        Controls at the samples (default: 0 clipped to the control bounds).
+    tf : float, optional
+        Final-time guess (s), default ``t[-1]``.
+
+    Samples are linearly interpolated onto the mesh after rescaling the time axis to the
+    guessed tf.
+    """
+
+    t: object
+    x: object
+    u: object = None
+    tf: float | None = None
+
+    @classmethod
+    def linear(cls, x0, xf, tf: float, u=None, n: int = 2) -> "TrajectoryGuess":
+        """Straight line from ``x0`` to ``xf`` over ``tf`` seconds (constant ``u``)."""
+        x0, xf = np.asarray(x0, float), np.asarray(xf, float)
+        s = np.linspace(0.0, 1.0, n)[:, None]
+        uu = None if u is None else np.tile(np.asarray(u, float).ravel(), (n, 1))
+        return cls(s[:, 0] * tf, x0 + s * (xf - x0), uu, tf)
+
+
+def interp_columns(t_query, t_samples, values) -> np.ndarray:
+    """Linear interpolation of each column of ``values`` (n, k) at ``t_query``."""
+    values = np.asarray(values, float).reshape(len(t_samples), -1)
+    return np.column_stack([np.interp(t_query, t_samples, values[:, j]) for j in range(values.shape[1])]) \
+        if values.shape[1] else np.zeros((np.size(t_query), 0))
+
+
+# =========================================================================== solution
+@dataclass
+class Solution:
+    """Result of a collocation solve (all arrays in problem units, times in s).
+
+    Attributes
+    ----------
+    status : str
+        IPOPT ``return_status`` (e.g. ``'Solve_Succeeded'``, ``'Infeasible_Problem_Detected'``).
+    success : bool
+    objective : float
+        Unscaled objective value.
+    tf : float
+        Final time (s).
+    iterations : int
+    solve_time : float
+        IPOPT wall time (s), ``t_wall_total``.
+    function_time : float
+        Wall time in NLP function/derivative evaluations (s), sum of ``t_wall_nlp_*``.
+    scheme, degree, mesh, controls :
+        Mesh info: scheme name, degree, mesh fractions (N,), control mode.
+    t_mesh, x_mesh : numpy.ndarray, shapes (N+1,), (N+1, nx)
+    t_colloc, x_colloc : numpy.ndarray, shapes (N, m), (N, m, nx)
+        Collocation points and states there.
+    u : numpy.ndarray
+        ``'constant'``: (N, nu) per interval; ``'continuous'``: (N, n_unodes, nu) at the
+        control nodes ``t_u``.
+    t_u : numpy.ndarray
+        Interval start times (N,) or control node times (N, n_unodes).
+    xdot_ends : numpy.ndarray, shape (N, 2, nx)
+        f at each interval's start and end with that interval's control (Hermite
+        interpolation of Hermite-Simpson states).
+    lam_x, lam_g : numpy.ndarray
+        NLP multipliers (scaled NLP) for warm starts on the same mesh.
+    obj_scale : float
+        Objective scale used by the NLP.
+    signature : str
+        Hash of the NLP layout and scaling (multipliers are reused only when it matches).
+    """
+
+    status: str
+    success: bool
+    objective: float
+    tf: float
+    iterations: int
+    solve_time: float
+    function_time: float
+    scheme: str
+    degree: int
+    mesh: np.ndarray
+    controls: str
+    t_mesh: np.ndarray
+    x_mesh: np.ndarray
+    t_colloc: np.ndarray
+    x_colloc: np.ndarray
+    u: np.ndarray
+    t_u: np.ndarray
+    xdot_ends: np.ndarray
+    lam_x: np.ndarray | None = None
+    lam_g: np.ndarray | None = None
+    obj_scale: float = 1.0
+    signature: str = ""
+    build_time: float = 0.0
+    state_names: list = field(default_factory=list)
+    control_names: list = field(default_factory=list)
+
+    # ---- basic views ---------------------------------------------------------------
+    @property
+    def n_intervals(self) -> int:
+        return int(self.mesh.size)
+
+    @property
+    def nx(self) -> int:
+        return int(self.x_mesh.shape[1])
+
+    @property
+    def nu(self) -> int:
+        return int(self.u.shape[-1])
+
+    @property
+    def collocation(self) -> CollocationScheme:
+        return make_scheme(self.scheme, self.degree)
+
+    @property
+    def h(self) -> np.ndarray:
+        """Interval lengths (s)."""
+        return np.diff(self.t_mesh)
+
+    @property
+    def t(self) -> np.ndarray:
+        """All mesh and collocation times, sorted, duplicates removed (s)."""
+        return self._all_points()[0]
+
+    @property
+    def x(self) -> np.ndarray:
+        """States at :attr:`t`, shape (n, nx)."""
+        return self._all_points()[1]
+
+    def _all_points(self):
+        t = np.concatenate([self.t_mesh, self.t_colloc.ravel()])
+        x = np.vstack([self.x_mesh, self.x_colloc.reshape(-1, self.nx)])
+        order = np.argsort(t, kind="stable")
+        t, x = t[order], x[order]
+        keep = np.concatenate([[True], np.diff(t) > 1e-12 * max(self.tf, 1.0)])
+        return t[keep], x[keep]
+
+    # ---- interpolation -------------------------------------------------------------
+    def _locate(self, t):
+        t = np.clip(np.atleast_1d(np.asarray(t, float)), 0.0, self.tf)
+        k = np.clip(np.searchsorted(self.t_mesh, t, side="right") - 1, 0, self.n_intervals - 1)
+        h = self.h[k]
+        tau = np.clip((t - self.t_mesh[k]) / np.where(h > 0, h, 1.0), 0.0, 1.0)
+        return k, tau, h
+
+    def _state_poly(self, t):
+        k, tau, h = self._locate(t)
+        sch = self.collocation
+        if sch.name == "hermite-simpson":
+            return hermite_cubic(tau, self.x_mesh[k], self.x_mesh[k + 1],
+                                 self.xdot_ends[k, 0], self.xdot_ends[k, 1], h)
+        nodes_x = np.concatenate([self.x_mesh[:-1, None, :], self.x_colloc], axis=1)[k]  # (n, m+1, nx)
+        basis = lagrange_basis(sch.nodes, tau)
+        dbasis = lagrange_basis_derivative(sch.nodes, tau)
+        x = np.einsum("nr,nri->ni", basis, nodes_x)
+        xd = np.einsum("nr,nri->ni", dbasis, nodes_x) / h[:, None]
+        return x, xd
+
+    @staticmethod
+    def _shape_out(t, values):
+        return values[0] if np.ndim(t) == 0 else values
+
+    def state_at(self, t):
+        """State from the collocation polynomial of the interval containing ``t``.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Time(s) in s, clipped to [0, tf].
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (nx,) for scalar t, else (n, nx).
+        """
+        return self._shape_out(t, self._state_poly(t)[0])
+
+    def state_derivative_at(self, t):
+        """Time derivative of the collocation polynomial (per s), same shapes as :meth:`state_at`."""
+        return self._shape_out(t, self._state_poly(t)[1])
+
+    def control_at(self, t):
+        """Control at ``t``: the interval value (``'constant'``, right-continuous) or the
+        interval's control polynomial (``'continuous'``). Shape (nu,) or (n, nu)."""
+        k, tau, _ = self._locate(t)
+        if self.controls == "constant":
+            return self._shape_out(t, self.u[k])
+        basis = lagrange_basis(self.collocation.unodes, tau)
+        return self._shape_out(t, np.einsum("nr,nri->ni", basis, self.u[k]))
+
+    # ---- serialisation -------------------------------------------------------------
+    def to_dict(self, multipliers: bool = True) -> dict:
+        """JSON-friendly dict (lists and scalars) for a ``solution.json`` warm start."""
+        out = {}
+        for name in self.__dataclass_fields__:
+            val = getattr(self, name)
+            if name in ("lam_x", "lam_g") and not multipliers:
+                val = None
+            if isinstance(val, np.ndarray):
+                val = val.tolist()
+            elif isinstance(val, (np.floating, np.integer, np.bool_)):
+                val = val.item()
+            out[name] = val
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "Solution":
+        """Inverse of :meth:`to_dict`."""
+        kw = dict(data)
+        for name in ("mesh", "t_mesh", "x_mesh", "t_colloc", "x_colloc", "u", "t_u", "xdot_ends"):
+            kw[name] = np.asarray(kw[name], dtype=float)
+        for name in ("lam_x", "lam_g"):
+            kw[name] = None if kw.get(name) is None else np.asarray(kw[name], dtype=float)
+        nx = kw["x_mesh"].shape[1] if kw["x_mesh"].ndim == 2 else 0
+        if kw["x_colloc"].size == 0:
+            kw["x_colloc"] = kw["x_colloc"].reshape(len(kw["mesh"]), -1, nx)
+        known = set(cls.__dataclass_fields__)
+        return cls(**{k: v for k, v in kw.items() if k in known})
+
+    def save(self, path) -> None:
+        """Write :meth:`to_dict` as JSON."""
+        Path(path).write_text(json.dumps(self.to_dict()))
+
+    @classmethod
+    def load(cls, path) -> "Solution":
+        return cls.from_dict(json.loads(Path(path).read_text()))

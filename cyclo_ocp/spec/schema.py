@@ -1,0 +1,227 @@
+"""The one problem schema shared by every command (simulate, solve, reproduce, ...).
+
+A problem file is YAML. Degrees and rpm appear only here, with ``_deg``/``_rpm`` names;
+everything is converted to SI when the problem is turned into model inputs.
+Unknown keys are errors, so a typo never silently falls back to a default.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator
+
+from ..names import STATE_KEYS
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class VehicleSection(_Strict):
+    name: str = Field(min_length=1, description="shipped vehicle (explorer_sp, explorer_cp) or a YAML path")
+    neutral_buoyancy: bool = Field(False, description="displacement = wet mass (seed section 4.1)")
+    overrides: dict[str, float | list[float]] = Field(default_factory=dict,
+        description="vehicle-file values by dotted key, e.g. hull.crossflow_drag_coefficient")
+
+
+class Environment(_Strict):
+    current_m_s: tuple[float, float, float] = Field((0.0, 0.0, 0.0),
+        description="constant ocean current in NED (north, east, down)")
+
+
+class TrimSection(_Strict):
+    """Solve for a steady straight-and-level run at the initial speed before flying."""
+
+    controls: list[str] = Field(min_length=1, description="problem-file keys of the controls to trim, e.g. screw_rpm")
+    level: bool = Field(True, description="require zero depth rate")
+
+
+class Initial(_Strict):
+    position_m: tuple[float, float, float] = Field((0.0, 0.0, 5.0),
+        description="initial NED position of the centre of buoyancy (north, east, depth)")
+    euler_deg: tuple[float, float, float] = Field((0.0, 0.0, 0.0),
+        description="initial roll, pitch, heading (zyx Euler angles)")
+    velocity_m_s: tuple[float, float, float] = Field((0.0, 0.0, 0.0),
+        description="initial body-frame velocity (surge u, sway v, heave w)")
+    rates_deg_s: tuple[float, float, float] = Field((0.0, 0.0, 0.0),
+                                                    description="initial body-frame angular rates (p, q, r)")
+    trim: TrimSection | None = Field(None,
+        description="trim the vehicle for steady straight running at the initial surge speed before flying")
+
+    @field_validator("euler_deg")
+    @classmethod
+    def _pitch_range(cls, v):
+        if not -89.0 < v[1] < 89.0:
+            raise ValueError("pitch must lie within (-89, 89) deg (Euler-angle singularity)")
+        return v
+
+
+class Keyframe(BaseModel):
+    """One row of the control schedule: ``t_s`` and any subset of the vehicle's control keys."""
+
+    model_config = ConfigDict(extra="allow")
+    t_s: float = Field(ge=0, description="time of this keyframe from the start of the run")
+
+    def values(self) -> dict[str, float]:
+        return dict(self.model_extra or {})
+
+
+class Controls(_Strict):
+    interpolation: Literal["constant", "linear"] = Field("constant",
+        description="hold each keyframe until the next (constant) or ramp between them (linear)")
+    schedule: list[Keyframe] = Field(default_factory=list,
+        description="keyframes in time order; a control not named keeps its previous (or trimmed) value")
+
+    @field_validator("schedule")
+    @classmethod
+    def _sorted(cls, v):
+        times = [k.t_s for k in v]
+        if times != sorted(times):
+            raise ValueError("keyframe times must be non-decreasing")
+        return v
+
+
+class Simulation(_Strict):
+    duration_s: float = Field(gt=0, le=1e5, description="length of the run")
+    dt_s: float = Field(0.05, gt=0, le=10.0, description="output step; also the fixed step of rk4")
+    integrator: Literal["cvodes", "rk4"] = Field("cvodes",
+        description="cvodes: adaptive BDF (tolerances below); rk4: fixed step dt_s")
+    rtol: float = Field(1e-8, gt=0, lt=1, description="CVODES relative tolerance")
+    atol: float = Field(1e-9, gt=0, lt=1, description="CVODES absolute tolerance")
+
+
+class Autopilot(_Strict):
+    """Depth keeping with the planes, standing in for the vehicle's own controller."""
+
+    depth_m: float = Field(ge=0, description="depth to hold")
+    channels: list[str] = Field(default_factory=lambda: ["elevator_deg"], min_length=1,
+        description="plane channels the autopilot drives (added to their scheduled feed-forward)")
+    k_depth_deg_per_m: float = Field(5.0, ge=0, description="commanded pitch per metre of depth error (small errors)")
+    max_pitch_deg: float = Field(15.0, gt=0, lt=60, description="limit of the commanded pitch (smooth saturation)")
+    k_pitch: float = Field(3.0, ge=0, description="plane rad per rad of pitch error")
+    k_pitch_rate_s: float = Field(3.0, ge=0, description="plane rad per rad/s of pitch rate")
+
+
+class Manoeuvre(_Strict):
+    """Which manoeuvre figures the summary reports (the quantities the paper publishes)."""
+
+    kind: Literal["none", "straight", "turning_circle", "uturn", "heave"] = Field("none",
+        description="which figures the summary reports: steady-turn, U-turn, heave or straight-run figures")
+    steady_window_s: float = Field(60.0, gt=0, description="turning circle: tail of the run that counts as steady")
+    heading_change_deg: float = Field(180.0, gt=0, le=720,
+                                      description="U-turn: the heading change that ends the manoeuvre")
+    depth_change_m: float = Field(3.0, gt=0, description="heave: the depth change that ends the manoeuvre")
+
+
+
+
+class TerminalEntry(_Strict):
+    value: float = Field(description="final value in the state's unit (the key's suffix)")
+    tol: float = Field(0.0, ge=0, description="half-width of the terminal box (0: equality)")
+
+
+class MeshSection(_Strict):
+    scheme: Literal["radau", "legendre", "hermite-simpson"] = Field("radau",
+        description="collocation points: Legendre-Gauss-Radau, Legendre-Gauss, or Hermite-Simpson")
+    degree: int = Field(3, ge=1, le=9, description="collocation polynomial degree (Radau/Legendre)")
+    intervals: int = Field(50, ge=2, le=2000, description="number of mesh intervals of the first round")
+    controls: Literal["constant", "continuous"] = Field("constant",
+        description="one value per interval (constant) or a polynomial through the control nodes (continuous)")
+    expand: bool = Field(True, description="derivatives: casadi only: expand the NLP to SX")
+    derivatives: Literal["structured", "casadi"] = Field(
+        "structured", description="per-point derivatives assembled by the transcription, or CasADi's whole-NLP AD")
+    jit: bool = Field(False, description="compile the per-point functions with gcc (about a minute the first "
+                                         "time for a CP vehicle, cached on disk; then ~2x faster iterations)")
+
+
+class VerificationSection(_Strict):
+    position_tol_m: float = Field(0.05, gt=0,
+        description="largest allowed distance between the re-simulated and collocated tracks")
+    attitude_tol_deg: float = Field(1.0, gt=0,
+        description="largest allowed attitude difference between re-simulation and collocation")
+    velocity_tol_m_s: float = Field(0.02, gt=0, description="terminal velocity tolerance of the re-simulation")
+    rate_tol_deg_s: float = Field(1.0, gt=0, description="terminal angular-rate tolerance of the re-simulation")
+    max_refinements: int = Field(3, ge=0, le=10, description="mesh-refinement rounds after the first solve")
+    max_intervals: int = Field(400, ge=2, description="cap on the number of mesh intervals")
+
+
+class Corridor(_Strict):
+    axis: Literal["x_m", "y_m", "depth_m"] = Field("y_m", description="the state the corridor bounds")
+    center_m: float = Field(0.0, description="centre line of the corridor")
+    half_width_m: float = Field(gt=0,
+        description="half-width: |axis - center| <= half_width over the whole manoeuvre")
+
+
+class KeepOut(_Strict):
+    center_m: tuple[float, float] = Field(
+        description="centre of an elliptical keep-out zone in the plan view (north, east)")
+    semi_axes_m: tuple[float, float] = Field(
+        description="semi-axes of the ellipse (north, east) that the CB must stay outside")
+
+
+class OCPSection(_Strict):
+    """What to optimise; the ``mesh`` says how it is transcribed."""
+
+    objective: Literal["min_time", "min_energy", "weighted"] = Field(
+        description="min_time: final time; min_energy: shaft energy; weighted: both (weights below)")
+    time_weight: float = Field(1.0, ge=0, description="weighted: J = time_weight tf + energy_weight_per_Wh E")
+    energy_weight_per_Wh: float = Field(1.0, ge=0, description="weighted: weight of one Wh of shaft energy")
+    control_rate_weights: dict[str, float] = Field(default_factory=dict,
+        description="per control key, weight of its squared rate (smooths the controls)")
+    final_time_s: float | None = Field(None, gt=0, description="fixed final time; omit for free time")
+    final_time_bounds_s: tuple[float, float] = Field((0.5, 600.0), description="bounds of a free final time")
+    final_time_guess_s: float | None = Field(None, gt=0,
+        description="initial guess of the final time (default: the simulation duration)")
+    control_bounds: dict[str, tuple[float, float]] = Field(default_factory=dict,
+        description="per control key, [lower, upper] in its unit, inside the vehicle's limits")
+    fixed_controls: dict[str, float] = Field(default_factory=dict,
+        description="per control key, a value held over the whole manoeuvre")
+    rate_limits: dict[str, float] = Field(default_factory=dict,
+                                          description="per control key, |rate| limit in its unit per second "
+                                                      "(deg/s, rpm/s); such controls become actuator states")
+    state_bounds: dict[str, tuple[float, float]] = Field(default_factory=dict,
+        description="per state key (x_m, depth_m, pitch_deg, u_m_s, ...), [lower, upper] over the manoeuvre")
+    terminal: dict[str, TerminalEntry] = Field(default_factory=dict,
+                                               description="per state key, the final value and its tolerance")
+    corridor: Corridor | None = Field(None, description="a band the track must stay in")
+    keep_out: list[KeepOut] = Field(default_factory=list, description="elliptical obstacles in the plan view")
+    guess: Literal["simulate", "linear"] = Field("simulate",
+        description="initial guess: a forward simulation of the controls schedule, or constant state")
+    guess_file: str | None = Field(None, description="solution.json of an earlier solve (warm start)")
+    mesh: MeshSection = Field(default_factory=MeshSection, description="how the OCP is transcribed")
+    verification: VerificationSection = Field(default_factory=VerificationSection,
+        description="how the optimum is checked by forward re-simulation")
+    ipopt: dict[str, float | int | str] = Field(default_factory=dict,
+        description="IPOPT options passed through (e.g. max_iter, tol)")
+
+    @field_validator("state_bounds", "terminal")
+    @classmethod
+    def _state_keys(cls, v):
+        for k in v:
+            if k not in STATE_KEYS:
+                raise ValueError(f"unknown state '{k}' (known: {', '.join(STATE_KEYS)})")
+        return v
+
+    @field_validator("final_time_bounds_s")
+    @classmethod
+    def _ordered(cls, v):
+        if not 0 < v[0] < v[1]:
+            raise ValueError("need 0 < lower < upper")
+        return v
+
+
+class Problem(_Strict):
+    name: str = Field(min_length=1, description="name of the case (default output folder runs/<command>/<name>)")
+    description: str = Field("", description="free text")
+    vehicle: VehicleSection = Field(description="which vehicle, and coefficient overrides")
+    environment: Environment = Field(default_factory=Environment, description="ocean current")
+    initial: Initial = Field(default_factory=Initial, description="initial state (or a trim)")
+    controls: Controls = Field(default_factory=Controls,
+        description="the control schedule that simulate flies and solve uses as its first guess")
+    simulation: Simulation | None = Field(None, description="read by simulate")
+    autopilot: Autopilot | None = Field(None,
+        description="depth autopilot standing in for the vehicle's own controller")
+    manoeuvre: Manoeuvre = Field(default_factory=Manoeuvre, description="which manoeuvre figures summaries report")
+    ocp: OCPSection | None = Field(None, description="optimal-control section, read by `solve`")
+    paper: dict | None = Field(None, description="the paper's published figures for this case (reported beside ours)")

@@ -1,0 +1,82 @@
+# An annotated problem file: every section of the schema, with what each key means.
+# The full reference (types, defaults, limits) is docs/problem_files.md, generated from
+# cyclo_ocp/spec/schema.py by `python -m cyclo_ocp.docs`. Units are in the key names
+# (_m, _s, _deg, _rpm, _m_s, _deg_s); everything is SI inside the toolkit.
+#
+#   python -m cyclo_ocp.simulate problems/template.yaml    # flies `controls` for `simulation`
+#   python -m cyclo_ocp.solve problems/template.yaml       # solves `ocp`, verifies by re-simulation
+#
+# This one: a minimum-energy pure heave of the CP vehicle, 7 -> 10 m in a fixed 8 s.
+
+name: template                      # output goes to runs/<command>/template unless --out DIR
+description: Annotated template - minimum-energy heave of explorer_cp in 8 s.
+
+vehicle:
+  name: explorer_cp                 # explorer_sp (fins + screw) or explorer_cp (+ four CPs), or a YAML path
+  neutral_buoyancy: false           # true sets the displacement to the wet mass (explorer_cp already is)
+  overrides: {}                     # vehicle-file values by dotted key, e.g. {hull.crossflow_drag_coefficient: 0.9}
+
+environment:
+  current_m_s: [0.0, 0.0, 0.0]      # constant current in NED (north, east, down)
+
+initial:
+  position_m: [0.0, 0.0, 7.0]       # north, east, depth of the centre of buoyancy
+  euler_deg: [0.0, 0.0, 0.0]        # roll, pitch, heading
+  velocity_m_s: [0.0, 0.0, 0.0]     # body-frame surge, sway, heave
+  rates_deg_s: [0.0, 0.0, 0.0]      # body-frame p, q, r
+  # trim: {controls: [screw_rpm, elevator_deg], level: true}   # trim for steady running at the initial surge
+
+controls:                           # the schedule that `simulate` flies and `solve` starts from
+  interpolation: constant           # hold each keyframe (constant) or ramp between them (linear)
+  schedule:
+    - {t_s: 0.0, cp1_rpm: 200, cp2_rpm: 200, cp3_rpm: 160, cp4_rpm: 160,
+       cp1_phase_deg: 180, cp2_phase_deg: 180, cp3_phase_deg: 180, cp4_phase_deg: 180}   # 180 deg: force down
+
+simulation:
+  duration_s: 8.0
+  dt_s: 0.02                        # output step (and the step of rk4)
+  integrator: rk4                   # rk4 (fixed step) or cvodes (adaptive, rtol/atol)
+  rtol: 1.0e-8
+  atol: 1.0e-9
+
+# autopilot: {depth_m: 10.0, channels: [elevator_deg]}   # the depth autopilot (fin-steered replays)
+
+manoeuvre:                          # which figures summary.json reports
+  kind: heave                       # none, straight, turning_circle, uturn or heave
+  depth_change_m: 3.0
+
+ocp:
+  objective: min_energy             # min_time, min_energy or weighted (time_weight, energy_weight_per_Wh)
+  final_time_s: 8.0                 # fixed final time; omit it and give final_time_bounds_s for free time
+  control_bounds:                   # [lower, upper] in the key's unit, inside the vehicle's limits
+    cp1_rpm: [0.0, 243.0]
+    cp2_rpm: [0.0, 243.0]
+    cp3_rpm: [0.0, 243.0]
+    cp4_rpm: [0.0, 243.0]
+  fixed_controls: {screw_rpm: 0.0}  # held over the whole manoeuvre
+  rate_limits: {}                   # e.g. {elevator_deg: 5.0}: |rate| <= 5 deg/s (an actuator state)
+  control_rate_weights: {}          # e.g. {cp1_rpm: 1e-3}: penalise the squared rate
+  state_bounds:                     # over the whole manoeuvre
+    pitch_deg: [-10.0, 10.0]
+    roll_deg: [-10.0, 10.0]
+  terminal:                         # final value and half-width of the box (0: equality)
+    depth_m: {value: 10.0, tol: 0.0}
+    u_m_s: {value: 0.0, tol: 0.01}
+    w_m_s: {value: 0.0, tol: 0.01}
+    pitch_deg: {value: 0.0, tol: 1.0}
+  # corridor: {axis: y_m, center_m: 0.0, half_width_m: 2.0}
+  # keep_out: [{center_m: [5.0, 0.0], semi_axes_m: [1.0, 1.0]}]
+  guess: simulate                   # first guess: fly `controls` (simulate) or hold the initial state (linear)
+  # guess_file: runs/solve/template/solution.json   # warm start from an earlier solve
+  mesh:
+    scheme: radau                   # radau, legendre or hermite-simpson
+    degree: 3
+    intervals: 30
+    controls: constant              # constant per interval, or continuous (polynomial)
+  verification:                     # the optimum is re-simulated with CVODES and must stay within these
+    position_tol_m: 0.05
+    attitude_tol_deg: 1.0
+    max_refinements: 3              # mesh refinements until it does
+  ipopt: {mu_strategy: adaptive}    # passed to IPOPT as is
+
+paper: {source: "Table 8: 1.54 Wh with the paper's hand-picked settings (over 6 s, from 0.5 m/s of heave)"}

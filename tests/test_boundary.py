@@ -1,0 +1,159 @@
+"""The command boundary: output folders, misspelt keys, every error at once, statuses."""
+
+import json
+import os
+import stat
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from cyclo_ocp.results import STATUSES
+from cyclo_ocp.results.output_dir import MARKER
+
+ROOT = Path(__file__).resolve().parent.parent
+GOOD = (ROOT / "problems" / "straight_sp_1p5.yaml").read_text().replace("duration_s: 120.0", "duration_s: 5.0")
+
+
+def _sim(tmp_path, *args, problem=None):
+    p = problem or tmp_path / "p.yaml"
+    if problem is None:
+        p.write_text(GOOD)
+    cmd = [sys.executable, "-m", "cyclo_ocp.simulate", str(p), "--quiet", "--set", "simulation.integrator=rk4", *args]
+    return subprocess.run(cmd, capture_output=True, text=True, cwd=tmp_path, timeout=300)
+
+
+def test_out_on_a_users_folder_is_refused_and_nothing_is_deleted(tmp_path):
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "thesis.tex").write_text("precious")
+    proc = _sim(tmp_path, "--out", str(mine))
+    assert proc.returncode == 2
+    assert len(proc.stderr.strip().splitlines()) == 1 and str(mine) in proc.stderr
+    assert (mine / "thesis.tex").read_text() == "precious"
+    assert sorted(p.name for p in mine.iterdir()) == ["thesis.tex"]
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+def test_out_replaces_an_earlier_output_of_the_toolkit(tmp_path):
+    out = tmp_path / "out"
+    assert _sim(tmp_path, "--out", str(out)).returncode == 0
+    assert (out / MARKER).is_file()
+    (out / "stale.txt").write_text("from an earlier run")   # a file inside our own earlier output
+    proc = _sim(tmp_path, "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    assert not (out / "stale.txt").exists() and (out / "summary.json").is_file()
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+def test_out_empty_folder_is_used(tmp_path):
+    out = tmp_path / "empty"
+    out.mkdir()
+    assert _sim(tmp_path, "--out", str(out)).returncode == 0
+    assert (out / "summary.json").is_file()
+
+
+def test_out_on_an_existing_file_exits_2_and_leaves_nothing(tmp_path):
+    f = tmp_path / "notes.txt"
+    f.write_text("keep me")
+    proc = _sim(tmp_path, "--out", str(f))
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and "not a folder" in proc.stderr
+    assert f.read_text() == "keep me"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt", "p.yaml"]
+
+
+def test_out_below_a_file_exits_2(tmp_path):
+    f = tmp_path / "notes.txt"
+    f.write_text("keep me")
+    proc = _sim(tmp_path, "--out", str(f / "sub"))
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt", "p.yaml"]
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root may write anywhere")
+def test_out_in_an_unwritable_place_exits_2(tmp_path):
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o555)
+    try:
+        proc = _sim(tmp_path, "--out", str(ro / "out"))
+        assert proc.returncode == 2 and "cannot write" in proc.stderr
+        assert list(ro.iterdir()) == []
+    finally:
+        ro.chmod(0o755)
+
+
+def test_outputs_have_normal_permissions(tmp_path):
+    out = tmp_path / "out"
+    assert _sim(tmp_path, "--out", str(out)).returncode == 0
+    assert stat.S_IMODE(out.stat().st_mode) & 0o055 == 0o055           # others may read and enter
+    assert stat.S_IMODE((out / "summary.json").stat().st_mode) & 0o044 == 0o044
+
+
+def test_misspelt_key_is_named_with_the_nearest_valid_key(tmp_path):
+    p = tmp_path / "typo.yaml"
+    p.write_text(GOOD.replace("duration_s:", "duraton_s:"))
+    proc = _sim(tmp_path, "--out", str(tmp_path / "out"), problem=p)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert lines == [f"cyclo_ocp.simulate: {p}: simulation.duraton_s: unknown key; did you mean duration_s?"]
+    assert not (tmp_path / "out").exists()
+
+
+def test_every_error_is_listed_at_once(tmp_path):
+    p = tmp_path / "many.yaml"
+    p.write_text(GOOD.replace("duration_s:", "duraton_s:").replace("dt_s: 0.1", "dt_s: -1")
+                 + "\nmanoeuvre: {kind: turning_circel}\nbogus: 1\n")
+    proc = _sim(tmp_path, "--out", str(tmp_path / "out"), problem=p)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 4, proc.stderr
+    text = "\n".join(lines)
+    for needle in ("simulation.duraton_s: unknown key; did you mean duration_s?", "simulation.dt_s",
+                   "manoeuvre.kind", "bogus: unknown key"):
+        assert needle in text
+    assert all(str(p) in line for line in lines)
+
+
+def test_misspelt_control_key_suggests_the_channel(tmp_path):
+    p = tmp_path / "ctl.yaml"
+    p.write_text(GOOD + "controls:\n  schedule:\n    - {t_s: 1.0, ruder_deg: 3}\n")
+    proc = _sim(tmp_path, "--out", str(tmp_path / "out"), problem=p)
+    assert proc.returncode == 2 and "did you mean rudder_deg?" in proc.stderr
+
+
+def test_summary_status_uses_the_one_vocabulary(tmp_path):
+    out = tmp_path / "out"
+    assert _sim(tmp_path, "--out", str(out)).returncode == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] in STATUSES and "message" in s
+    assert set(s["final_state"]) >= {"x_m", "depth_m", "heading_deg", "u_m_s"}
+
+
+def test_unsteady_turning_circle_reports_no_radius(tmp_path):
+    p = ROOT / "problems" / "turning_circle_sp_1p5.yaml"
+    out = tmp_path / "out"
+    # 20 s is far too short for the turn to settle: the radius must not be reported plain
+    proc = _sim(tmp_path, "--out", str(out), "--set", "simulation.duration_s=20", "--set",
+                "manoeuvre.steady_window_s=10", problem=p)
+    assert proc.returncode == 0, proc.stderr
+    figs = json.loads((out / "summary.json").read_text())["figures"]
+    assert figs["steady"] is False and figs["radius_m"] is None and figs["message"]
+
+
+def test_docs_problem_files_is_current():
+    proc = subprocess.run([sys.executable, "-m", "cyclo_ocp.docs", "--check"], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+
+
+def test_template_problem_loads_and_covers_every_section():
+    from cyclo_ocp.spec import load_problem
+    from cyclo_ocp.spec.schema import Problem
+
+    problem = load_problem(ROOT / "problems" / "template.yaml")
+    text = (ROOT / "problems" / "template.yaml").read_text()
+    for section in Problem.model_fields:
+        assert f"{section}:" in text, section
+    assert problem.ocp is not None and problem.simulation is not None
