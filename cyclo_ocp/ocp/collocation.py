@@ -29,6 +29,7 @@ Radau/Gauss, ``[0, 1/2, 1]`` for Hermite-Simpson.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from math import comb
 
 import numpy as np
 from numpy.polynomial import legendre as npleg
@@ -304,3 +305,98 @@ def normalize_mesh(mesh) -> np.ndarray:
     if abs(m.sum() - 1.0) > 1e-6:
         raise ValueError(f"mesh fractions must sum to 1 (got {m.sum():.8g})")
     return m / m.sum()
+
+
+# --------------------------------------------------------------------------- control parameterisation
+def bernstein_basis(degree: int, t) -> np.ndarray:
+    """Bernstein polynomials ``b_r(t) = C(d, r) t^r (1 - t)^(d - r)`` on [0, 1].
+
+    Returns
+    -------
+    numpy.ndarray
+        ``B[i, r] = b_r(t_i)``, shape (len(t), degree + 1).
+    """
+    d = int(degree)
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    return np.column_stack([comb(d, r) * t**r * (1.0 - t) ** (d - r) for r in range(d + 1)])
+
+
+def bernstein_basis_derivative(degree: int, t) -> np.ndarray:
+    """``d b_r / dt = d (b_{r-1, d-1} - b_{r, d-1})``, shape (len(t), degree + 1)."""
+    d = int(degree)
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    if d == 0:
+        return np.zeros((t.size, 1))
+    low = np.hstack([np.zeros((t.size, 1)), bernstein_basis(d - 1, t), np.zeros((t.size, 1))])
+    return d * (low[:, :-1] - low[:, 1:])
+
+
+@dataclass(frozen=True)
+class ControlBasis:
+    """How the control varies inside an interval: ``u(tau) = C @ b(tau)``, tau in [0, 1].
+
+    ``'constant'``: one value per interval. ``'bernstein'``: a polynomial of ``degree`` in
+    Bernstein form; its coefficients are the decision variables and are bounded by the
+    control bounds, so by the convex-hull property ``u_lb <= u(tau) <= u_ub`` holds at
+    every tau, not only at the nodes (Farouki 2012, "The Bernstein polynomial basis: a
+    centennial retrospective", sec. 2). The end values are the first and last
+    coefficients, so continuity across mesh points is one linear equality. ``'lagrange'``
+    (read-only, older solution files): the interpolating polynomial through ``nodes``.
+
+    Attributes
+    ----------
+    kind : {'constant', 'bernstein', 'lagrange'}
+    degree : int
+    nodes : tuple of float
+        Lagrange nodes (only for ``'lagrange'``).
+    """
+
+    kind: str
+    degree: int = 0
+    nodes: tuple = ()
+
+    @property
+    def n_coef(self) -> int:
+        return len(self.nodes) if self.kind == "lagrange" else (1 if self.kind == "constant" else self.degree + 1)
+
+    def values(self, tau) -> np.ndarray:
+        """Basis values, shape (len(tau), n_coef)."""
+        tau = np.atleast_1d(np.asarray(tau, dtype=float))
+        if self.kind == "constant":
+            return np.ones((tau.size, 1))
+        if self.kind == "lagrange":
+            return lagrange_basis(np.asarray(self.nodes), tau)
+        return bernstein_basis(self.degree, tau)
+
+    def derivatives(self, tau) -> np.ndarray:
+        """d b / d tau, shape (len(tau), n_coef)."""
+        tau = np.atleast_1d(np.asarray(tau, dtype=float))
+        if self.kind == "constant":
+            return np.zeros((tau.size, 1))
+        if self.kind == "lagrange":
+            return lagrange_basis_derivative(np.asarray(self.nodes), tau)
+        return bernstein_basis_derivative(self.degree, tau)
+
+    def symbolic(self, tau):
+        """Basis values as a CasADi column of the symbol ``tau`` (for integrators)."""
+        import casadi as ca
+
+        if self.kind == "constant":
+            return ca.DM.ones(1)
+        if self.kind == "lagrange":
+            return ca.vertcat(*[lagrange_factors(self.nodes, r, tau) for r in range(len(self.nodes))])
+        d = self.degree
+        return ca.vertcat(*[comb(d, r) * tau**r * (1 - tau) ** (d - r) for r in range(d + 1)])
+
+    def fit_points(self) -> np.ndarray:
+        """Interior points at which samples determine the coefficients (n_coef of them)."""
+        n = self.n_coef
+        return (np.arange(n) + 0.5) / n
+
+    def greville(self) -> np.ndarray:
+        """Abscissae associated with the coefficients (r / d; the midpoint for a constant)."""
+        if self.kind == "constant":
+            return np.array([0.0])
+        if self.kind == "lagrange":
+            return np.asarray(self.nodes, float)
+        return np.arange(self.degree + 1) / max(self.degree, 1)

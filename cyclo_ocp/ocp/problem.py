@@ -1,39 +1,43 @@
 """Solver-agnostic optimal control problem description (the problem says WHAT).
 
-An :class:`OCP` holds the dynamics ``xdot = f(x, u, p)``, the objective, bounds and
-constraints, the final-time specification and (optional) scaling. It knows nothing about
-collocation; :mod:`cyclo_ocp.ocp.transcription` turns it into an NLP.
+An :class:`OCP` holds the dynamics ``xdot = f(t, x, u, p)``, the objective, bounds and
+constraints, the final-time specification, the static parameters (fixed or free) and
+(optional) scaling. It knows nothing about collocation;
+:mod:`cyclo_ocp.ocp.transcription` turns it into an NLP.
 
-Functions can be given as :class:`casadi.Function` (SX-friendly; inputs in the order listed
-below, the parameter input ``p`` optional) or as Python callables that accept CasADi SX
-symbols; callables are wrapped into SX Functions here so the NLP builder only sees
-Functions with a fixed signature:
+Functions are bound by argument NAME (:mod:`cyclo_ocp.ocp.signature`): each may take any
+of the arguments its kind allows, in any order, named as in this table:
 
-=================  =========================  ==============================
-what               signature                  output
-=================  =========================  ==============================
-dynamics           f(x, u[, p])               xdot (nx,)
-Lagrange           L(x, u[, p])               scalar, integrated over [0, tf]
-Mayer              M(tf, xf[, p])             scalar
-path constraint    h(x, u[, p])               (nh,), lb <= h <= ub
-terminal           g(xf[, p])                 (ng,), lb <= g <= ub
-=================  =========================  ==============================
+=================  =========================  =====================================
+what               arguments (any subset)     output
+=================  =========================  =====================================
+dynamics           t, x, u, p, tf             xdot, shape (nx,)
+Lagrange           t, x, u, p, tf             scalar, integrated over [0, tf]
+path constraint    t, x, u, p, tf             (nh,), lb <= h <= ub at every point
+Mayer              tf, x0, xf, p              scalar
+boundary           tf, x0, xf, p              (ng,), lb <= g <= ub
+=================  =========================  =====================================
+
+``t`` is the time in s (t = tf * tau with normalised time tau in [0, 1], so it is
+available with a free final time too), ``tf`` the final time in s, ``p`` the whole
+parameter vector (fixed and free entries), ``x0`` and ``xf`` the states at t = 0 and tf.
 """
 
 from __future__ import annotations
 
 import copy
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import casadi as ca
 import numpy as np
+
+from .signature import ARGS, bind, uses
 
 INF = np.inf
 
 
 # --------------------------------------------------------------------------- utilities
-def _vec(value, n: int, fill: float) -> np.ndarray:
+def _vec(value, n: int, fill: float, what: str = "") -> np.ndarray:
     """Broadcast a scalar / sequence / None to a float vector of length n."""
     if value is None:
         return np.full(n, float(fill))
@@ -41,55 +45,8 @@ def _vec(value, n: int, fill: float) -> np.ndarray:
     if arr.size == 1 and n != 1:
         return np.full(n, float(arr[0]))
     if arr.size != n:
-        raise ValueError(f"expected {n} values, got {arr.size}")
+        raise ValueError(f"{what + ': ' if what else ''}expected {n} values, got {arr.size}")
     return arr.copy()
-
-
-def as_function(fn, sizes: Sequence[int], name: str, n_required: int) -> ca.Function:
-    """Return ``fn`` as a casadi Function with exactly ``len(sizes)`` dense column inputs.
-
-    Parameters
-    ----------
-    fn : casadi.Function or callable
-        A Function with ``n_required`` .. ``len(sizes)`` inputs (trailing ones such as the
-        parameter vector may be omitted), or a Python callable with the same convention.
-    sizes : sequence of int
-        Input sizes of the normalised signature, e.g. ``(nx, nu, np)``.
-    name : str
-        Name of the returned Function.
-    n_required : int
-        Minimum number of inputs ``fn`` must accept.
-
-    Returns
-    -------
-    casadi.Function
-        SX Function ``name(*inputs) -> out`` with a column output.
-    """
-    syms = [ca.SX.sym(f"{name}_in{i}", int(n)) for i, n in enumerate(sizes)]
-    if isinstance(fn, ca.Function):
-        n_in = fn.n_in()
-        if not n_required <= n_in <= len(sizes):
-            raise ValueError(f"{name}: expected {n_required}..{len(sizes)} inputs, got {n_in}")
-        for i in range(n_in):
-            if fn.numel_in(i) != sizes[i]:
-                raise ValueError(f"{name}: input {i} has {fn.numel_in(i)} elements, expected {sizes[i]}")
-        args = [ca.reshape(s, fn.size_in(i)) for i, s in enumerate(syms[:n_in])]
-        out = fn(*args)
-        out = out[0] if isinstance(out, (list, tuple)) else out
-    else:
-        # Python callable: try the full signature first, then drop the optional trailing inputs.
-        out, err = None, None
-        for n_in in range(len(sizes), n_required - 1, -1):
-            try:
-                out = fn(*syms[:n_in])
-                break
-            except TypeError as exc:  # wrong arity -> try fewer inputs
-                err = exc
-        if out is None:
-            raise TypeError(f"{name}: could not call with SX symbols") from err
-        if isinstance(out, (list, tuple)):
-            out = ca.vertcat(*out)
-    return ca.Function(name, syms, [ca.vec(ca.SX(out))])
 
 
 def _box_scale(lb: np.ndarray, ub: np.ndarray, fallback: np.ndarray | None = None) -> np.ndarray:
@@ -107,6 +64,24 @@ def _box_scale(lb: np.ndarray, ub: np.ndarray, fallback: np.ndarray | None = Non
     return np.where(mags > 1e-12, mags, 1.0)
 
 
+def _final_time(tf):
+    """A fixed final time (float) or free-time bounds (lb, ub) from a number, a 0-d array or a pair."""
+    try:
+        arr = np.asarray(tf, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"tf must be a number (fixed final time, s) or a pair (lb, ub) (free final time); "
+                         f"got {tf!r}") from None
+    if arr.size == 1:
+        return float(arr.ravel()[0])
+    if arr.size == 2:
+        lb, ub = (float(v) for v in arr.ravel())
+        if not 0.0 <= lb <= ub:
+            raise ValueError(f"free final time needs 0 <= lb <= ub; got tf = ({lb:g}, {ub:g})")
+        return (lb, ub)
+    raise ValueError(f"tf must be a number (fixed final time, s) or a pair (lb, ub) (free final time); "
+                     f"got an array of shape {arr.shape}")
+
+
 # --------------------------------------------------------------------------- pieces
 @dataclass
 class Constraint:
@@ -115,7 +90,8 @@ class Constraint:
     Attributes
     ----------
     fn : casadi.Function or callable
-        Path: h(x, u[, p]); terminal: g(xf[, p]).
+        Path: h of any of (t, x, u, p, tf); boundary: g of any of (tf, x0, xf, p),
+        arguments bound by name (see the module docstring).
     lb, ub : float or array_like
         Bounds (inf allowed), broadcast to the output size.
     name : str
@@ -133,21 +109,28 @@ class Constraint:
 
 @dataclass
 class Objective:
-    """Objective ``time_weight * tf + M(tf, xf, p) + lagrange_weight * int L dt + rate penalty``.
+    """Objective ``V = time_weight * tf + M(tf, x0, xf, p) + lagrange_weight * int_0^tf L dt``.
+
+    The NLP minimises ``V + R`` (``sense='min'``) or maximises ``V - R`` (``sense='max'``,
+    see :meth:`maximise`), R being the control-rate penalty; the solution reports that
+    value with its own sign either way.
 
     Attributes
     ----------
     mayer : casadi.Function or callable, optional
-        M(tf, xf[, p]).
+        M of any of (tf, x0, xf, p).
     lagrange : casadi.Function or callable, optional
-        L(x, u[, p]) integrated over the horizon (e.g. shaft power in W -> energy in J).
+        L of any of (t, x, u, p, tf), integrated over the horizon (e.g. shaft power in W
+        -> energy in J).
     time_weight : float
         Weight on tf (s); ``Objective(time_weight=1)`` is minimum time.
     lagrange_weight : float
         Weight on the Lagrange integral (for weighted time/energy trade-offs).
     control_rate_weights : array_like, optional
-        Per-control weights w_i of a penalty approximating ``int w_i * udot_i^2 dt`` by
-        ``sum w_i * (du_i)^2 / dt`` over consecutive control values.
+        Per-control weights w_i of a penalty on ``int w_i * udot_i^2 dt``: exact for
+        continuous controls, ``sum w_i * (du_i)^2 / dt`` over consecutive values for
+        piecewise-constant ones.
+    sense : {'min', 'max'}
     """
 
     mayer: object = None
@@ -155,6 +138,11 @@ class Objective:
     time_weight: float = 0.0
     lagrange_weight: float = 1.0
     control_rate_weights: object = None
+    sense: str = "min"
+
+    def __post_init__(self):
+        if self.sense not in ("min", "max"):
+            raise ValueError(f"Objective.sense must be 'min' or 'max', got {self.sense!r}")
 
     @classmethod
     def min_time(cls) -> "Objective":
@@ -163,23 +151,39 @@ class Objective:
 
     @classmethod
     def min_integral(cls, lagrange, weight: float = 1.0) -> "Objective":
-        """Minimise ``weight * int_0^tf L(x, u, p) dt`` (e.g. energy = int power dt)."""
+        """Minimise ``weight * int_0^tf L dt`` (e.g. energy = int power dt)."""
         return cls(lagrange=lagrange, lagrange_weight=weight)
+
+    @classmethod
+    def maximise(cls, mayer=None, lagrange=None, lagrange_weight: float = 1.0, time_weight: float = 0.0,
+                 control_rate_weights=None) -> "Objective":
+        """Maximise ``time_weight * tf + M + lagrange_weight * int L dt`` (minus any rate penalty).
+
+        ``Solution.objective`` is the maximised value itself (not its negative).
+        """
+        return cls(mayer=mayer, lagrange=lagrange, time_weight=time_weight, lagrange_weight=lagrange_weight,
+                   control_rate_weights=control_rate_weights, sense="max")
+
+    @property
+    def sign(self) -> float:
+        """+1 for minimisation, -1 for maximisation (the NLP minimises sign * V + R)."""
+        return 1.0 if self.sense == "min" else -1.0
 
 
 @dataclass
 class Scaling:
-    """Scale factors: the NLP variables are ``x / x``, ``u / u``, ``tf / t``, ``J / objective``.
+    """Scale factors: the NLP variables are ``x / x``, ``u / u``, ``tf / t``, ``p / p``, ``J / objective``.
 
     Any field left ``None`` gets an automatic default (see :meth:`OCP.resolved_scaling`):
-    states and controls from their bounds, time from the tf bounds/guess, objective from
-    its value at the initial guess.
+    states, controls and free parameters from their bounds, time from the tf bounds/guess,
+    objective from its value at the initial guess.
     """
 
     x: object = None
     u: object = None
     t: float | None = None
     objective: float | None = None
+    p: object = None
 
 
 # --------------------------------------------------------------------------- the OCP
@@ -190,25 +194,33 @@ class OCP:
     Attributes
     ----------
     dynamics : casadi.Function or callable
-        xdot = f(x, u[, p]).
+        xdot = f of any of (t, x, u, p, tf).
     nx, nu : int
         Numbers of states and controls (nu may be 0).
     params : array_like
-        Fixed parameter values p passed to every function (may be empty).
+        Parameter vector p passed to every function that asks for it: the values of
+        fixed entries, the initial guesses of free ones (may be empty).
+    p_lb, p_ub : array_like, optional
+        Parameter bounds; an entry with ``p_lb < p_ub`` is a free static parameter,
+        optimised with the trajectory (see also :meth:`free_parameter`). Default: every
+        entry fixed at its ``params`` value.
     objective : Objective
     x_lb, x_ub, u_lb, u_ub : array_like
-        Bounds on states and controls at every node (inf allowed).
+        Bounds on states (at every node) and controls (everywhere, see the
+        transcription), inf allowed.
     x0_lb, x0_ub : array_like
         Box on the initial state; equal bounds fix it (see :meth:`fix_initial_state`).
-    path, terminal : list of Constraint
-        Path constraints h(x, u, p) enforced at every collocation (and mesh) point;
-        terminal constraints g(x(tf), p).
+    path : list of Constraint
+        Path constraints h(t, x, u, p, tf) enforced at every collocation (and mesh) point.
+    terminal : list of Constraint
+        Boundary constraints g(tf, x0, xf, p) (:meth:`add_boundary`, :meth:`add_terminal`;
+        also reachable as :attr:`boundary`).
     tf : float or (float, float)
-        Fixed final time (s) or free-time bounds (lb, ub).
+        Fixed final time (s; a number or a 0-d array) or free-time bounds (lb, ub).
     tf_guess : float, optional
         Initial guess of a free tf (default: midpoint of finite bounds).
     scaling : Scaling
-    state_names, control_names : list of str, optional
+    state_names, control_names, param_names : list of str, optional
     actuators : ActuatorMap, optional
         Set by :func:`with_actuator_states`; maps augmented states back to controls.
     """
@@ -232,24 +244,78 @@ class OCP:
     state_names: list | None = None
     control_names: list | None = None
     actuators: object = None
+    p_lb: object = None
+    p_ub: object = None
+    param_names: list | None = None
 
     def __post_init__(self):
         self.nx, self.nu = int(self.nx), int(self.nu)
         self.params = np.asarray(self.params, dtype=float).ravel()
-        self.x_lb, self.x_ub = _vec(self.x_lb, self.nx, -INF), _vec(self.x_ub, self.nx, INF)
-        self.u_lb, self.u_ub = _vec(self.u_lb, self.nu, -INF), _vec(self.u_ub, self.nu, INF)
-        self.x0_lb, self.x0_ub = _vec(self.x0_lb, self.nx, -INF), _vec(self.x0_ub, self.nx, INF)
+        n = self.params.size
+        self.p_lb = self.params.copy() if self.p_lb is None else _vec(self.p_lb, n, 0.0, "p_lb")
+        self.p_ub = self.params.copy() if self.p_ub is None else _vec(self.p_ub, n, 0.0, "p_ub")
+        self.x_lb, self.x_ub = _vec(self.x_lb, self.nx, -INF, "x_lb"), _vec(self.x_ub, self.nx, INF, "x_ub")
+        self.u_lb, self.u_ub = _vec(self.u_lb, self.nu, -INF, "u_lb"), _vec(self.u_ub, self.nu, INF, "u_ub")
+        self.x0_lb, self.x0_ub = _vec(self.x0_lb, self.nx, -INF, "x0_lb"), _vec(self.x0_ub, self.nx, INF, "x0_ub")
+        self.tf = _final_time(self.tf)
         self.state_names = list(self.state_names or [f"x{i}" for i in range(self.nx)])
         self.control_names = list(self.control_names or [f"u{i}" for i in range(self.nu)])
+        self.param_names = list(self.param_names or [f"p{i}" for i in range(n)])
+        for what, names, size in (("state_names", self.state_names, self.nx),
+                                  ("control_names", self.control_names, self.nu),
+                                  ("param_names", self.param_names, n)):
+            if len(names) != size or len(set(names)) != size:
+                raise ValueError(f"{what}: expected {size} distinct names, got {names}")
+        self._check_params()
+
+    def _check_params(self):
+        for i, name in enumerate(self.param_names):
+            lo, hi, v = self.p_lb[i], self.p_ub[i], self.params[i]
+            if lo > hi:
+                raise ValueError(f"parameter {name!r}: p_lb {lo:g} > p_ub {hi:g}")
+            if lo == hi and v != lo:
+                raise ValueError(f"parameter {name!r} is fixed at {lo:g} by its bounds but params gives {v:g}")
 
     # ---- convenience setters ------------------------------------------------------
     @property
     def n_params(self) -> int:
         return int(self.params.size)
 
+    @property
+    def free_params(self) -> np.ndarray:
+        """Indices of the free parameters (``p_lb < p_ub``)."""
+        return np.flatnonzero(self.p_lb < self.p_ub)
+
+    @property
+    def fixed_params(self) -> np.ndarray:
+        """Indices of the fixed parameters."""
+        return np.flatnonzero(~(self.p_lb < self.p_ub))
+
+    def param_index(self, name_or_index) -> int:
+        """Index of a parameter given by name or index."""
+        if isinstance(name_or_index, str):
+            if name_or_index not in self.param_names:
+                raise KeyError(f"no parameter {name_or_index!r}; parameters: {self.param_names}")
+            return self.param_names.index(name_or_index)
+        return int(name_or_index)
+
+    def free_parameter(self, which, lb: float = -INF, ub: float = INF, guess: float | None = None) -> "OCP":
+        """Make parameter ``which`` (name or index) a free decision variable in [lb, ub].
+
+        ``guess`` (default: the current value clipped into the bounds) becomes its
+        ``params`` entry. Returns self for chaining.
+        """
+        i = self.param_index(which)
+        if not lb < ub:
+            raise ValueError(f"parameter {self.param_names[i]!r}: a free parameter needs lb < ub")
+        self.p_lb[i], self.p_ub[i] = float(lb), float(ub)
+        g = self.params[i] if guess is None else float(guess)
+        self.params[i] = float(np.clip(g, lb, ub)) if np.isfinite(g) else 0.5 * (lb + ub)
+        return self
+
     def fix_initial_state(self, x0) -> "OCP":
         """Fix x(0) = x0 (returns self for chaining)."""
-        self.x0_lb = _vec(x0, self.nx, 0.0)
+        self.x0_lb = _vec(x0, self.nx, 0.0, "x0")
         self.x0_ub = self.x0_lb.copy()
         return self
 
@@ -257,9 +323,17 @@ class OCP:
         self.path.append(constraint)
         return self
 
-    def add_terminal(self, constraint: Constraint) -> "OCP":
+    def add_boundary(self, constraint: Constraint) -> "OCP":
+        """Add a boundary constraint ``lb <= g(tf, x0, xf, p) <= ub`` (any subset of the arguments)."""
         self.terminal.append(constraint)
         return self
+
+    add_terminal = add_boundary
+
+    @property
+    def boundary(self) -> list:
+        """The boundary constraints (the same list as :attr:`terminal`)."""
+        return self.terminal
 
     def add_terminal_state(self, indices, values, tol=0.0, name="terminal_state") -> "OCP":
         """Require ``|x_i(tf) - value_i| <= tol_i`` (equality when tol = 0)."""
@@ -283,53 +357,108 @@ class OCP:
         """Initial guess of tf (s)."""
         lb, ub = self.tf_bounds()
         if self.tf_guess is not None:
-            return float(np.clip(self.tf_guess, lb, ub))
+            return float(np.clip(float(np.asarray(self.tf_guess, float).ravel()[0]), lb, ub))
         if np.isfinite(ub):
             return 0.5 * (lb + ub) if lb < ub else lb
         return max(lb, 1.0) * 2.0
 
     # ---- normalised functions (used by the transcription) -------------------------
+    def _sizes(self, kind: str) -> dict:
+        s = {"t": 1, "tf": 1, "x": self.nx, "u": self.nu, "p": self.n_params, "x0": self.nx, "xf": self.nx}
+        return {a: s[a] for a in ARGS[kind]}
+
+    def dynamics_fn(self) -> ca.Function:
+        """Dynamics as ``f(t, x, u, p, tf) -> xdot (nx,)``."""
+        return bind(self.dynamics, "point", self._sizes("point"), "dynamics", "f", ("x", "u", "p"),
+                    self.nx, "nx")
+
+    def lagrange_fn(self) -> ca.Function | None:
+        """Lagrange integrand as ``L(t, x, u, p, tf) -> scalar`` (None without one)."""
+        L = self.objective.lagrange
+        return None if L is None else bind(L, "point", self._sizes("point"), "Lagrange term", "L",
+                                           ("x", "u", "p"), 1, "1")
+
+    def mayer_fn(self) -> ca.Function | None:
+        """Mayer term as ``M(tf, x0, xf, p) -> scalar`` (None without one)."""
+        M = self.objective.mayer
+        return None if M is None else bind(M, "boundary", self._sizes("boundary"), "Mayer term", "M",
+                                           ("tf", "xf", "p"), 1, "1")
+
+    def path_fns(self) -> list[ca.Function]:
+        """Path constraints as ``h(t, x, u, p, tf)``."""
+        return [bind(c.fn, "point", self._sizes("point"), f"path constraint {c.name!r}", _fname(c.name),
+                     ("x", "u", "p")) for c in self.path]
+
+    def boundary_fns(self) -> list[ca.Function]:
+        """Boundary constraints as ``g(tf, x0, xf, p)``."""
+        return [bind(c.fn, "boundary", self._sizes("boundary"), f"boundary constraint {c.name!r}",
+                     _fname(c.name), ("xf", "p")) for c in self.terminal]
+
+    # legacy views of time-invariant problems (f(x, u, p), M(tf, xf, p), g(xf, p))
     def dynamics_function(self) -> ca.Function:
-        return as_function(self.dynamics, (self.nx, self.nu, self.n_params), "f", 2)
+        """``f(x, u, p)`` of a time-invariant problem (:meth:`dynamics_fn` in general)."""
+        return _legacy(self.dynamics_fn(), ("x", "u", "p"), "dynamics")
 
     def lagrange_function(self) -> ca.Function | None:
-        L = self.objective.lagrange
-        return None if L is None else as_function(L, (self.nx, self.nu, self.n_params), "L", 2)
+        L = self.lagrange_fn()
+        return None if L is None else _legacy(L, ("x", "u", "p"), "Lagrange term")
 
     def mayer_function(self) -> ca.Function | None:
-        M = self.objective.mayer
-        return None if M is None else as_function(M, (1, self.nx, self.n_params), "M", 2)
+        M = self.mayer_fn()
+        return None if M is None else _legacy(M, ("tf", "xf", "p"), "Mayer term")
 
     def path_functions(self) -> list[ca.Function]:
-        return [as_function(c.fn, (self.nx, self.nu, self.n_params), c.name, 2) for c in self.path]
+        return [_legacy(h, ("x", "u", "p"), f"path constraint {h.name()!r}") for h in self.path_fns()]
 
     def terminal_functions(self) -> list[ca.Function]:
-        return [as_function(c.fn, (self.nx, self.n_params), c.name, 1) for c in self.terminal]
+        return [_legacy(g, ("xf", "p"), f"boundary constraint {g.name()!r}") for g in self.boundary_fns()]
 
     # ---- scaling -----------------------------------------------------------------
     def resolved_scaling(self) -> Scaling:
         """Scaling with every ``None`` replaced by its automatic default (objective may stay None).
 
         States: largest finite |bound|, else |x0 bound|, else 1. Controls: largest finite
-        |bound|, else 1. Time: the tf upper bound if finite, else the tf guess.
+        |bound|, else 1. Time: the tf upper bound if finite, else the tf guess. Parameters:
+        largest finite |bound|, else |guess|, else 1.
         """
         s = self.scaling
         finite0 = np.isfinite(self.x0_lb) & np.isfinite(self.x0_ub)
         x0mag = np.where(finite0, np.maximum(abs(self.x0_lb), abs(self.x0_ub)), 0.0)
-        sx = _box_scale(self.x_lb, self.x_ub, x0mag) if s.x is None else _vec(s.x, self.nx, 1.0)
-        su = _box_scale(self.u_lb, self.u_ub) if s.u is None else _vec(s.u, self.nu, 1.0)
+        sx = _box_scale(self.x_lb, self.x_ub, x0mag) if s.x is None else _vec(s.x, self.nx, 1.0, "Scaling.x")
+        su = _box_scale(self.u_lb, self.u_ub) if s.u is None else _vec(s.u, self.nu, 1.0, "Scaling.u")
+        sp = _box_scale(self.p_lb, self.p_ub, self.params) if s.p is None else _vec(s.p, self.n_params, 1.0,
+                                                                                    "Scaling.p")
         if s.t is None:
             lb, ub = self.tf_bounds()
             st = ub if (np.isfinite(ub) and ub > 0) else self.tf_initial()
             st = st if st > 0 else 1.0
         else:
             st = float(s.t)
-        if np.any(sx <= 0) or np.any(su <= 0) or st <= 0:
+        if np.any(sx <= 0) or np.any(su <= 0) or np.any(sp <= 0) or st <= 0:
             raise ValueError("scale factors must be positive")
-        return Scaling(x=sx, u=su, t=st, objective=s.objective)
+        return Scaling(x=sx, u=su, t=st, objective=s.objective, p=sp)
 
     def copy(self) -> "OCP":
         return copy.deepcopy(self)
+
+
+def _fname(name: str) -> str:
+    """A valid casadi Function name from a constraint label."""
+    out = "".join(c if c.isalnum() or c == "_" else "_" for c in str(name)) or "constraint"
+    return out if out[0].isalpha() else "c_" + out
+
+
+def _legacy(F: ca.Function, args, what: str) -> ca.Function:
+    """The normalised Function ``F`` restricted to ``args`` (error if it needs another input)."""
+    extra = [a for a in F.name_in() if a not in args and uses(F, a)]
+    if extra:
+        raise ValueError(f"{what} depends on {extra}: use the normalised function with arguments "
+                         f"{list(F.name_in())} (e.g. OCP.dynamics_fn())")
+    syms = {a: ca.SX.sym(a, F.sparsity_in(F.index_in(a))) for a in F.name_in()}
+    for a in F.name_in():
+        if a not in args:
+            syms[a] = ca.SX.zeros(F.sparsity_in(F.index_in(a)))
+    return ca.Function(F.name(), [syms[a] for a in args], [F(*[syms[a] for a in F.name_in()])], list(args), ["out"])
 
 
 # --------------------------------------------------------------------------- constraint helpers
@@ -339,7 +468,7 @@ def terminal_state_constraint(nx: int, indices, values, tol=0.0, name="terminal_
     val = _vec(values, idx.size, 0.0)
     tol = _vec(tol, idx.size, 0.0)
     xs = ca.SX.sym("xf", nx)
-    fn = ca.Function(name, [xs], [ca.vertcat(*[xs[int(i)] for i in idx])])
+    fn = ca.Function(name, [xs], [ca.vertcat(*[xs[int(i)] for i in idx])], ["xf"], ["out"])
     return Constraint(fn, val - tol, val + tol, name)
 
 
@@ -361,7 +490,7 @@ def corridor_constraint(nx: int, nu: int, index: int, half_width: float, center=
     """
     x, u = ca.SX.sym("x", nx), ca.SX.sym("u", nu)
     yc = center(x) if callable(center) else center
-    fn = ca.Function(name, [x, u], [x[int(index)] - yc])
+    fn = ca.Function(name, [x, u], [x[int(index)] - yc], ["x", "u"], ["out"])
     w = float(half_width)
     return Constraint(fn, -w, w, name, scale=max(w, 1e-9))
 
@@ -388,7 +517,7 @@ def ellipse_keep_out(nx: int, nu: int, ix: int, iy: int, center, semi_axes,
     dx, dy = x[int(ix)] - center[0], x[int(iy)] - center[1]
     c, s = np.cos(angle), np.sin(angle)
     ex, ey = (c * dx + s * dy) / semi_axes[0], (-s * dx + c * dy) / semi_axes[1]
-    fn = ca.Function(name, [x, u], [ex**2 + ey**2])
+    fn = ca.Function(name, [x, u], [ex**2 + ey**2], ["x", "u"], ["out"])
     return Constraint(fn, (1.0 + margin) ** 2, INF, name, scale=1.0)
 
 
@@ -472,34 +601,44 @@ def with_actuator_states(ocp: OCP, controls, rate_lb, rate_ub, u0=None, uf=None)
     free = np.array([i for i in range(ocp.nu) if i not in set(act.tolist())], dtype=int)
     na, nx, nu, npar = act.size, ocp.nx, ocp.nu, ocp.n_params
     amap = ActuatorMap(nx, nu, act, free)
-    f, L, M = ocp.dynamics_function(), ocp.lagrange_function(), ocp.mayer_function()
+    f, L, M = ocp.dynamics_fn(), ocp.lagrange_fn(), ocp.mayer_fn()
 
+    t, tf = ca.SX.sym("t"), ca.SX.sym("tf")
     xa, v, p = ca.SX.sym("xa", nx + na), ca.SX.sym("v", nu), ca.SX.sym("p", npar)
+    x0a, xfa = ca.SX.sym("x0a", nx + na), ca.SX.sym("xfa", nx + na)
     x, u = xa[:nx], amap.original_control(xa, v)
     rate = v[free.size:]
-    f_aug = ca.Function("f_act", [xa, v, p], [ca.vertcat(f(x, u, p), rate)])
+    pt_in, pt_names = [t, xa, v, p, tf], ["t", "x", "u", "p", "tf"]
+    bd_in, bd_names = [tf, x0a, xfa, p], ["tf", "x0", "xf", "p"]
+
+    def point(name, expr):
+        return ca.Function(name, pt_in, [expr], pt_names, ["out"])
+
+    def bound(name, expr):
+        return ca.Function(name, bd_in, [expr], bd_names, ["out"])
+
+    f_aug = point("f_act", ca.vertcat(f(t, x, u, p, tf), rate))
 
     w = _vec(ocp.objective.control_rate_weights, nu, 0.0)
     w_rate = w[act]
     lag_terms = []
     if L is not None:
-        lag_terms.append(ocp.objective.lagrange_weight * L(x, u, p))
+        lag_terms.append(ocp.objective.lagrange_weight * L(t, x, u, p, tf))
     if np.any(w_rate != 0):
-        lag_terms.append(ca.dot(ca.DM(w_rate), rate**2))  # exact int w * udot^2 dt
-    lag = ca.Function("L_act", [xa, v, p], [sum(lag_terms)]) if lag_terms else None
+        # exact int w * udot^2 dt, entering with the sign of a penalty whatever the sense
+        lag_terms.append(ocp.objective.sign * ca.dot(ca.DM(w_rate), rate**2))
+    lag = point("L_act", sum(lag_terms)) if lag_terms else None
 
     new = ocp.copy()
     new.dynamics, new.nx = f_aug, nx + na
-    mayer = None
-    if M is not None:
-        tf_s, xs = ca.SX.sym("tf"), ca.SX.sym("xf", nx + na)
-        mayer = ca.Function("M_act", [tf_s, xs, p], [M(tf_s, xs[:nx], p)])
+    mayer = None if M is None else bound("M_act", M(tf, x0a[:nx], xfa[:nx], p))
     new.objective = Objective(
         mayer=mayer,
         lagrange=lag,
         time_weight=ocp.objective.time_weight,
         lagrange_weight=1.0,
         control_rate_weights=None if not np.any(w[free]) else np.concatenate([w[free], np.zeros(na)]),
+        sense=ocp.objective.sense,
     )
 
     new.x_lb = np.concatenate([ocp.x_lb, ocp.u_lb[act]])
@@ -510,14 +649,10 @@ def with_actuator_states(ocp: OCP, controls, rate_lb, rate_ub, u0=None, uf=None)
     new.x0_lb = np.concatenate([ocp.x0_lb, ocp.u_lb[act] if u0v is None else u0v])
     new.x0_ub = np.concatenate([ocp.x0_ub, ocp.u_ub[act] if u0v is None else u0v])
 
-    new.path = []
-    for c, h in zip(ocp.path, ocp.path_functions()):
-        fn = ca.Function(c.name, [xa, v, p], [h(x, u, p)])
-        new.path.append(Constraint(fn, c.lb, c.ub, c.name, c.scale))
-    new.terminal = []
-    for c, g in zip(ocp.terminal, ocp.terminal_functions()):
-        xs = ca.SX.sym("xf", nx + na)
-        new.terminal.append(Constraint(ca.Function(c.name, [xs, p], [g(xs[:nx], p)]), c.lb, c.ub, c.name, c.scale))
+    new.path = [Constraint(point(h.name(), h(t, x, u, p, tf)), c.lb, c.ub, c.name, c.scale)
+                for c, h in zip(ocp.path, ocp.path_fns())]
+    new.terminal = [Constraint(bound(g.name(), g(tf, x0a[:nx], xfa[:nx], p)), c.lb, c.ub, c.name, c.scale)
+                    for c, g in zip(ocp.terminal, ocp.boundary_fns())]
     if uf is not None:
         new.terminal.append(terminal_state_constraint(nx + na, nx + np.arange(na), uf, 0.0, "actuator_final"))
 
@@ -529,6 +664,7 @@ def with_actuator_states(ocp: OCP, controls, rate_lb, rate_ub, u0=None, uf=None)
         u=None if s.u is None else np.concatenate([su_orig[free], rate_scale]),
         t=s.t,
         objective=s.objective,
+        p=s.p,
     )
     new.state_names = ocp.state_names + [ocp.control_names[i] for i in act]
     new.control_names = [ocp.control_names[i] for i in free] + [ocp.control_names[i] + "_rate" for i in act]

@@ -6,6 +6,8 @@ Two per-interval error estimates, both dimensionless (divided by a per-state sca
   from each mesh state over its interval using the solution's own control (zero-order hold
   or the control polynomial, exactly as :meth:`Solution.control_at`) and compares with the
   next mesh state - a local (one-interval) error in the spirit of Betts (2010, sec. 4.7).
+* :func:`simulate_solution` re-simulates the whole optimum from x(0) with exactly the
+  controls the plant gets (the solution's own control polynomials) - the verification.
 * :func:`defect_errors` evaluates the ODE residual ``h * |x_poly'(t) - f(x_poly(t), u(t))|``
   of the collocation polynomial at points between the collocation nodes (where it is not
   zero by construction); cheap, no integration.
@@ -23,7 +25,7 @@ from typing import Callable
 import casadi as ca
 import numpy as np
 
-from .collocation import lagrange_factors, normalize_mesh
+from .collocation import normalize_mesh
 from .problem import OCP
 from .solution import Solution
 from .transcription import DirectCollocation
@@ -37,25 +39,33 @@ def _state_scale(ocp: OCP, sol: Solution, scale) -> np.ndarray:
     return ocp.resolved_scaling().x
 
 
-def _interval_integrator(ocp: OCP, sol: Solution, rtol: float, atol: float) -> ca.Function:
-    """CVODES integrator of dx/dtau = h f(x, u(tau), p) over tau in [0, 1].
+def _interval_integrator(ocp: OCP, sol: Solution, rtol: float, atol: float, grid=None) -> ca.Function:
+    """CVODES integrator of dx/dtau = h f(t_k + h tau, x, u(tau), p, tf) over tau in [0, 1].
 
-    Parameters of the integrator: [h, control node values (nu * n_unodes), p]; u(tau) is
-    the Lagrange polynomial through the nodes (continuous controls) or the constant.
+    Parameters of the integrator: [t_k, h, control coefficients (nu * n_c), p, tf]; u(tau)
+    is the solution's own control polynomial (or the constant), exactly as
+    :meth:`Solution.control_at` evaluates it. ``grid``: output points in tau (default: 1).
     """
     nx, nu, npar = ocp.nx, ocp.nu, ocp.n_params
-    f = ocp.dynamics_function()
-    continuous = sol.controls == "continuous"
-    unodes = sol.collocation.unodes if continuous else np.array([0.0])
-    n_un = unodes.size
+    f = ocp.dynamics_fn()
+    basis = sol.basis
+    nc = basis.n_coef
     x, tau = ca.SX.sym("x", nx), ca.SX.sym("tau")
-    h, U, p = ca.SX.sym("h"), ca.SX.sym("U", nu, n_un), ca.SX.sym("p", npar)
-    if continuous:
-        u = U @ ca.vertcat(*[lagrange_factors(unodes, r, tau) for r in range(n_un)])
-    else:
-        u = U[:, 0]
-    dae = {"x": x, "t": tau, "p": ca.vertcat(h, ca.vec(U), p), "ode": h * f(x, u, p)}
-    return ca.integrator("interval_sim", "cvodes", dae, 0.0, 1.0, {"reltol": rtol, "abstol": atol})
+    tk, h, U, p, tf = ca.SX.sym("tk"), ca.SX.sym("h"), ca.SX.sym("U", nu, nc), ca.SX.sym("p", npar), ca.SX.sym("tf")
+    u = U @ basis.symbolic(tau)
+    dae = {"x": x, "t": tau, "p": ca.vertcat(tk, h, ca.vec(U), p, tf), "ode": h * f(tk + h * tau, x, u, p, tf)}
+    out = [1.0] if grid is None else list(grid)
+    return ca.integrator("interval_sim", "cvodes", dae, 0.0, out, {"reltol": rtol, "abstol": atol})
+
+
+def _interval_params(sol: Solution, ocp: OCP) -> np.ndarray:
+    """Integrator parameters of every interval, shape (n_par, N)."""
+    N, nu = sol.n_intervals, ocp.nu
+    U = sol.u.reshape(N, -1, nu) if sol.controls == "continuous" else sol.u.reshape(N, 1, nu)
+    Uflat = U.reshape(N, -1)  # row-major (coef, control) == column-major vec of (nu, n_c)
+    p = sol.p if sol.p.size == ocp.n_params else ocp.params
+    return np.vstack([sol.t_mesh[None, :-1], sol.h[None, :], Uflat.T, np.tile(p[:, None], (1, N)),
+                      np.full((1, N), sol.tf)])
 
 
 def resimulation_errors(sol: Solution, ocp: OCP, scale=None, rtol: float = 1e-10,
@@ -66,7 +76,8 @@ def resimulation_errors(sol: Solution, ocp: OCP, scale=None, rtol: float = 1e-10
     ----------
     sol : Solution
     ocp : OCP
-        The problem that produced ``sol`` (for the dynamics and parameters).
+        The problem that produced ``sol`` (for the dynamics; the parameters are the
+        solution's, free ones optimised).
     scale : array_like, optional
         Per-state scale; default the OCP state scaling.
     rtol, atol : float
@@ -77,13 +88,75 @@ def resimulation_errors(sol: Solution, ocp: OCP, scale=None, rtol: float = 1e-10
     numpy.ndarray, shape (N,)
         ``max_i |x_sim_i(t_{k+1}) - x_mesh_{k+1,i}| / scale_i``.
     """
-    N, nu = sol.n_intervals, ocp.nu
+    N = sol.n_intervals
     integ = _interval_integrator(ocp, sol, rtol, atol).map(N)
-    U = sol.u.reshape(N, -1, nu) if sol.controls == "continuous" else sol.u.reshape(N, 1, nu)
-    Uflat = U.reshape(N, -1)  # row-major (node, control) == column-major vec of (nu, n_unodes)
-    pmat = np.vstack([sol.h[None, :], Uflat.T, np.tile(ocp.params[:, None], (1, N))])
-    xf = np.asarray(integ(x0=sol.x_mesh[:-1].T, p=pmat)["xf"]).T
+    xf = np.asarray(integ(x0=sol.x_mesh[:-1].T, p=_interval_params(sol, ocp))["xf"]).T
     return np.max(np.abs(xf - sol.x_mesh[1:]) / _state_scale(ocp, sol, scale), axis=1)
+
+
+@dataclass
+class Resimulation:
+    """A forward simulation of a solution's controls from its initial state.
+
+    Attributes
+    ----------
+    t : numpy.ndarray, shape (n,)
+        Times (s), every mesh point included.
+    x : numpy.ndarray, shape (n, nx)
+        Simulated states.
+    u : numpy.ndarray, shape (n, nu)
+        The controls applied (exactly :meth:`Solution.control_at`; at a mesh point, the
+        value of the interval that starts there).
+    max_error : float
+        ``max |x_sim - x_collocation| / scale`` over the output points.
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    max_error: float
+
+
+def simulate_solution(sol: Solution, ocp: OCP, points_per_interval: int = 10, x0=None, scale=None,
+                      rtol: float = 1e-10, atol: float = 1e-12) -> Resimulation:
+    """Re-simulate the optimum from x(0) with exactly the controls the plant gets.
+
+    Interval by interval with CVODES (so it never steps across a control
+    discontinuity), the control being the solution's own polynomial (or constant), as
+    :meth:`Solution.control_at` evaluates it, and the parameters the solution's (free
+    ones optimised).
+
+    Parameters
+    ----------
+    sol : Solution
+    ocp : OCP
+        The problem that produced ``sol`` (for the dynamics).
+    points_per_interval : int
+        Output points per interval (besides its start).
+    x0 : array_like, optional
+        Initial state (default the solution's).
+    scale : array_like, optional
+        Per-state scale of :attr:`Resimulation.max_error` (default the OCP state scaling).
+
+    Returns
+    -------
+    Resimulation
+    """
+    n = max(int(points_per_interval), 1)
+    grid = np.linspace(0.0, 1.0, n + 1)[1:]
+    integ = _interval_integrator(ocp, sol, rtol, atol, grid)
+    pars = _interval_params(sol, ocp)
+    x = np.asarray(sol.x_mesh[0] if x0 is None else x0, float)
+    ts, xs = [np.array([0.0])], [x[None, :]]
+    for k in range(sol.n_intervals):
+        xk = np.asarray(integ(x0=x, p=pars[:, k])["xf"]).T  # (n, nx)
+        ts.append(sol.t_mesh[k] + sol.h[k] * grid)
+        xs.append(xk)
+        x = xk[-1]
+    t, X = np.concatenate(ts), np.vstack(xs)
+    U = np.atleast_2d(sol.control_at(t)).reshape(t.size, ocp.nu)
+    err = np.abs(X - sol.state_at(t)) / _state_scale(ocp, sol, scale)
+    return Resimulation(t, X, U, float(err.max()) if err.size else 0.0)
 
 
 def defect_errors(sol: Solution, ocp: OCP, scale=None, n_points: int | None = None) -> np.ndarray:
@@ -108,9 +181,10 @@ def defect_errors(sol: Solution, ocp: OCP, scale=None, n_points: int | None = No
         tau = (np.arange(n_points) + 0.5) / n_points
     t = (sol.t_mesh[:-1, None] + sol.h[:, None] * tau[None, :]).ravel()
     x, xd = sol.state_at(t), sol.state_derivative_at(t)
-    u = sol.control_at(t)
-    f = ocp.dynamics_function().map(t.size)
-    fx = np.asarray(f(x.T, u.T, ocp.params)).T
+    u = np.atleast_2d(sol.control_at(t)).reshape(t.size, ocp.nu)
+    f = ocp.dynamics_fn().map(t.size)
+    p = sol.p if sol.p.size == ocp.n_params else ocp.params
+    fx = np.asarray(f(t[None, :], x.T, u.T, p, sol.tf)).T
     h = np.repeat(sol.h, tau.size)[:, None]
     res = np.abs(xd - fx) * h / _state_scale(ocp, sol, scale)
     return res.max(axis=1).reshape(N, tau.size).max(axis=1)

@@ -8,7 +8,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .collocation import CollocationScheme, hermite_cubic, lagrange_basis, lagrange_basis_derivative, make_scheme
+from .collocation import (ControlBasis, CollocationScheme, hermite_cubic, lagrange_basis, lagrange_basis_derivative,
+                          make_scheme)
+from .signature import ARGS, bind, bound_names
 
 @dataclass
 class TrajectoryGuess:
@@ -24,6 +26,9 @@ class TrajectoryGuess:
         Controls at the samples (default: 0 clipped to the control bounds).
     tf : float, optional
         Final-time guess (s), default ``t[-1]``.
+    p : array_like, optional
+        Guess of the parameter vector (only its free entries are used; default
+        ``OCP.params``).
 
     Samples are linearly interpolated onto the mesh after rescaling the time axis to the
     guessed tf.
@@ -33,6 +38,7 @@ class TrajectoryGuess:
     x: object
     u: object = None
     tf: float | None = None
+    p: object = None
 
     @classmethod
     def linear(cls, x0, xf, tf: float, u=None, n: int = 2) -> "TrajectoryGuess":
@@ -75,10 +81,11 @@ class Solution:
     t_colloc, x_colloc : numpy.ndarray, shapes (N, m), (N, m, nx)
         Collocation points and states there.
     u : numpy.ndarray
-        ``'constant'``: (N, nu) per interval; ``'continuous'``: (N, n_unodes, nu) at the
-        control nodes ``t_u``.
+        ``'constant'``: (N, nu) per interval; ``'continuous'``: (N, d + 1, nu), the
+        Bernstein coefficients of each interval's control polynomial (use
+        :meth:`control_at` for values).
     t_u : numpy.ndarray
-        Interval start times (N,) or control node times (N, n_unodes).
+        Interval start times (N,) or the coefficients' abscissae (N, d + 1).
     xdot_ends : numpy.ndarray, shape (N, 2, nx)
         f at each interval's start and end with that interval's control (Hermite
         interpolation of Hermite-Simpson states).
@@ -88,6 +95,16 @@ class Solution:
         Objective scale used by the NLP.
     signature : str
         Hash of the NLP layout and scaling (multipliers are reused only when it matches).
+    state_names, control_names, param_names : list of str
+    p : numpy.ndarray
+        The parameter vector: fixed values and optimised free parameters.
+    control_basis : str
+        ``'constant'``, ``'bernstein'`` (or ``'lagrange'`` for older solution files).
+    control_degree : int
+        Degree of the continuous control polynomial.
+
+    Look-ups by name: :meth:`state`, :meth:`control`, :meth:`param`; any expression of
+    the optimum: :meth:`value`.
     """
 
     status: str
@@ -115,6 +132,15 @@ class Solution:
     build_time: float = 0.0
     state_names: list = field(default_factory=list)
     control_names: list = field(default_factory=list)
+    p: np.ndarray | None = None
+    param_names: list = field(default_factory=list)
+    control_basis: str | None = None
+    control_degree: int = 0
+
+    def __post_init__(self):
+        self.p = np.zeros(0) if self.p is None else np.asarray(self.p, float).ravel()
+        if self.control_basis is None:  # solution files written before the Bernstein controls
+            self.control_basis = "constant" if self.controls == "constant" else "lagrange"
 
     # ---- basic views ---------------------------------------------------------------
     @property
@@ -200,14 +226,84 @@ class Solution:
         """Time derivative of the collocation polynomial (per s), same shapes as :meth:`state_at`."""
         return self._shape_out(t, self._state_poly(t)[1])
 
+    @property
+    def basis(self) -> ControlBasis:
+        """The control parameterisation inside each interval."""
+        if self.control_basis == "lagrange":
+            return ControlBasis("lagrange", 0, tuple(self.collocation.unodes.tolist()))
+        return ControlBasis(self.control_basis, int(self.control_degree))
+
     def control_at(self, t):
         """Control at ``t``: the interval value (``'constant'``, right-continuous) or the
-        interval's control polynomial (``'continuous'``). Shape (nu,) or (n, nu)."""
+        interval's control polynomial (``'continuous'``). Shape (nu,) or (n, nu).
+
+        These are exactly the controls of the optimum (and within the control bounds at
+        every t): re-simulate with them.
+        """
         k, tau, _ = self._locate(t)
         if self.controls == "constant":
             return self._shape_out(t, self.u[k])
-        basis = lagrange_basis(self.collocation.unodes, tau)
+        basis = self.basis.values(tau)
         return self._shape_out(t, np.einsum("nr,nri->ni", basis, self.u[k]))
+
+    # ---- look-ups by name ----------------------------------------------------------
+    @staticmethod
+    def _index(names, name, what):
+        if isinstance(name, str):
+            if name not in names:
+                raise KeyError(f"no {what} named {name!r}; {what}s: {list(names)}")
+            return names.index(name)
+        return int(name)
+
+    def state(self, name, t=None) -> np.ndarray:
+        """State ``name`` (or index) at times ``t`` (s; default :attr:`t`), from the collocation polynomials."""
+        i = self._index(self.state_names, name, "state")
+        return np.asarray(self.x if t is None else self.state_at(t))[..., i]
+
+    def control(self, name, t=None) -> np.ndarray:
+        """Control ``name`` (or index) at times ``t`` (s; default :attr:`t`), as :meth:`control_at`."""
+        i = self._index(self.control_names, name, "control")
+        return np.asarray(self.control_at(self.t if t is None else t))[..., i]
+
+    def param(self, name) -> float:
+        """Parameter ``name`` (or index): its fixed value or its optimised value."""
+        return float(self.p[self._index(self.param_names, name, "parameter")])
+
+    def value(self, expr, t=None):
+        """Value of any expression of the optimum.
+
+        Parameters
+        ----------
+        expr : callable or casadi.Function
+            Arguments bound by name as in the OCP: a path expression of any of
+            ``(t, x, u, p, tf)``, or a boundary expression of any of ``(tf, x0, xf, p)``
+            (one that takes ``x0`` or ``xf``, or only ``tf``/``p``).
+        t : float or array_like, optional
+            Times (s) of a path expression; default :attr:`t` (mesh and collocation points).
+
+        Returns
+        -------
+        numpy.ndarray or float
+            Path expression: shape (n,) for a scalar expression, else (n, k) (or one row
+            for a scalar t). Boundary expression: a float, or shape (k,).
+        """
+        sizes = {"t": 1, "tf": 1, "x": self.nx, "u": self.nu, "p": self.p.size, "x0": self.nx, "xf": self.nx}
+        try:
+            names, _ = bound_names(expr, "point", "expression")
+        except TypeError:
+            names = None
+        if names is None or ((not names or set(names) <= {"tf", "p"}) and t is None):
+            F = bind(expr, "boundary", {a: sizes[a] for a in ARGS["boundary"]}, "expression", "value")
+            out = np.asarray(F(self.tf, self.x_mesh[0], self.x_mesh[-1], self.p)).ravel()
+            return float(out[0]) if out.size == 1 else out
+        F = bind(expr, "point", {a: sizes[a] for a in ARGS["point"]}, "expression", "value")
+        tq = self.t if t is None else t
+        ta = np.atleast_1d(np.asarray(tq, float))
+        x = np.atleast_2d(self.state_at(ta))
+        u = np.atleast_2d(self.control_at(ta)).reshape(ta.size, self.nu)
+        out = np.asarray(F.map(ta.size)(ta[None, :], x.T, u.T, self.p, self.tf)).T  # (n, k)
+        out = out[:, 0] if out.shape[1] == 1 else out
+        return out[0] if np.ndim(tq) == 0 else out
 
     # ---- serialisation -------------------------------------------------------------
     def to_dict(self, multipliers: bool = True) -> dict:
@@ -230,7 +326,7 @@ class Solution:
         kw = dict(data)
         for name in ("mesh", "t_mesh", "x_mesh", "t_colloc", "x_colloc", "u", "t_u", "xdot_ends"):
             kw[name] = np.asarray(kw[name], dtype=float)
-        for name in ("lam_x", "lam_g"):
+        for name in ("lam_x", "lam_g", "p"):
             kw[name] = None if kw.get(name) is None else np.asarray(kw[name], dtype=float)
         nx = kw["x_mesh"].shape[1] if kw["x_mesh"].ndim == 2 else 0
         if kw["x_colloc"].size == 0:

@@ -2,38 +2,42 @@
 
 Construction
 ------------
-Default (``derivatives='structured'``, :meth:`CollocationNLP._build_structured`): the model
-functions enter only through mapped per-point SX functions; the NLP Jacobian and the
-Lagrangian Hessian are assembled by the chain rule from per-point Jacobians/Hessians
-(passed to IPOPT as ``jac_g`` / ``hess_lag``), so derivative cost is (points x one point)
-and the build does not expand the NLP. Measured on explorer_cp heave, N = 30: build 36 s
--> 2 s, 219 -> 102 ms per iteration (VM); ``jit=True`` compiles the point functions with gcc
-(cached on disk). The former construction below remains as ``derivatives='casadi'``:
+One construction (:meth:`CollocationNLP._build_outer`): the model functions (dynamics,
+Lagrange integrand, path constraints) enter only through mapped per-point SX functions
+``phi(z, p_fixed)`` of ``z = [t, tf, x, u, p_free]``, a constant linear map of the
+decision vector; everything else (defects, continuity, quadrature, boundary constraints,
+Mayer term, rate penalty) is one SX "outer" function of the decision vector and the point
+values, linear in the latter. Two ways to differentiate it:
 
-One SX function describes a single interval (collocation defects, interval-end state,
-Lagrange quadrature, path constraints, control-polynomial ends) with all scaling applied
-inside it. That function is ``map``-ped over the N intervals and glued together with a
-few MX operations, so the expression graph holds one map node per block instead of N
-inlined copies. Measured for a 12-state, 8-control model at N = 100, Radau degree 3
-(5613 variables, 4802 constraints, 2 shared cores): build 0.2-0.3 s; 26 IPOPT iterations
-1.2 s of which 0.55 s in function evaluations. With SX decision variables the map is
-inlined and the symbolic Jacobian/Hessian generation alone takes > 1 s at that size;
-``expand=True`` gives that fully-SX NLP: build 1.8 s, but evaluations are ~6x faster
-(0.09 s, total 0.75 s) - worth it for long solves, not for quick mesh-refinement rounds.
+* ``derivatives='structured'`` (default, :meth:`CollocationNLP._build_structured`): the NLP
+  Jacobian and the Lagrangian Hessian are assembled by the chain rule from per-point
+  Jacobians/Hessians (passed to IPOPT as ``jac_g`` / ``hess_lag``), so derivative cost is
+  (points x one point) and the build does not expand the NLP. Measured on explorer_cp
+  heave, N = 30: build 36 s -> 2 s, 219 -> 102 ms per iteration (VM); ``jit=True``
+  compiles the point functions with gcc (cached on disk).
+* ``derivatives='casadi'``: the same functions composed in an MX graph and differentiated
+  by CasADi (``expand=True`` turns it into one SX NLP: slower build, faster evaluations).
 
 Time is ``t = tf * tau`` with tf a (possibly fixed) decision variable; interval k spans
-``tf * [c_k, c_k + m_k]`` with mesh fractions m_k summing to 1.
+``tf * [c_k, c_k + m_k]`` with mesh fractions m_k summing to 1. Every point function gets
+its own t (and tf), so time-varying problems need no clock state.
 
 Controls
 --------
 ``controls='constant'`` (default): one value per interval; forward re-simulation must hold
-it (zero-order hold) over the interval, right-continuous at mesh points.
-``controls='continuous'``: values at the scheme's control nodes (the collocation points
-for Radau/Gauss, [0, 1/2, 1] for Hermite-Simpson); within an interval u(t) is the Lagrange
-polynomial through those values (degree K-1, resp. quadratic as in Kelly 2017), and the
-interval polynomials are constrained to join continuously at mesh points. Re-simulate
-with :meth:`Solution.control_at`, which evaluates exactly that polynomial. Bounds hold at
-the nodes; the polynomial may overshoot slightly in between.
+it (zero-order hold) over the interval, right-continuous at mesh points. Simple and
+robust for bang-bang optima, but it limits the accuracy of smooth problems to about
+second order in h (see ``docs/ocp_library.md``).
+``controls='continuous'``: within an interval u(tau) is a polynomial of degree d
+(``control_degree``, default: one less than the number of points where f is evaluated,
+i.e. K - 1 for Radau/Gauss, 2 for Hermite-Simpson) in Bernstein form, and the interval
+polynomials join continuously at mesh points. The Bernstein coefficients are the decision
+variables and are bounded by the control bounds, so the control respects its bounds at
+every time, not only at the nodes (convex-hull property); without active bounds this is
+the same space of controls as the interpolating polynomial through the nodes. Re-simulate
+with :meth:`Solution.control_at` (or :func:`cyclo_ocp.ocp.refine.simulate_solution`),
+which evaluates exactly that polynomial, so the re-simulated plant gets exactly the
+controls of the optimum.
 """
 
 from __future__ import annotations
@@ -46,7 +50,7 @@ from typing import Callable
 import casadi as ca
 import numpy as np
 
-from .collocation import lagrange_basis_derivative, make_scheme, normalize_mesh, uniform_mesh
+from .collocation import ControlBasis, make_scheme, normalize_mesh, uniform_mesh
 from .jit import maybe_jit
 from .problem import OCP, _box_scale, _vec
 from .solution import Solution, TrajectoryGuess, interp_columns
@@ -105,7 +109,11 @@ class DirectCollocation:
     mesh : array_like, optional
         Mesh fractions (positive, sum to 1); overrides ``intervals``.
     controls : str
-        ``'constant'`` (piecewise constant, default) or ``'continuous'``.
+        ``'constant'`` (piecewise constant, default) or ``'continuous'`` (Bernstein
+        polynomials joined continuously, bounded everywhere; see the module docstring).
+    control_degree : int, optional
+        Degree d of the continuous control polynomial (1 = piecewise linear), between 1
+        and (number of f evaluation points per interval) - 1; default the largest.
     expand : bool
         Only for ``derivatives='casadi'``: expand the NLP to SX before solving (slower
         build, faster iterations). The structured derivatives are SX already.
@@ -145,6 +153,7 @@ class DirectCollocation:
     derivatives: str = "structured"
     jit: bool = False
     threads: int = 1
+    control_degree: int | None = None
 
     def __post_init__(self):
         if self.derivatives not in DERIVATIVE_MODES:
@@ -155,9 +164,20 @@ class DirectCollocation:
         self.intervals = int(self.mesh.size)
         if self.controls not in CONTROL_MODES:
             raise ValueError(f"controls must be one of {CONTROL_MODES}")
-        if self.controls == "continuous" and self.collocation.unodes.size < 2:
-            # a degree-0 control polynomial joined continuously would be one global constant
-            raise ValueError("continuous controls need at least 2 control nodes (degree >= 2)")
+        if self.controls == "continuous":
+            top = self.collocation.unodes.size - 1
+            d = top if self.control_degree is None else int(self.control_degree)
+            if top < 1 and self.control_degree is None:
+                # a degree-0 control polynomial joined continuously would be one global constant
+                raise ValueError("continuous controls need at least 2 control nodes (degree >= 2)")
+            if not 1 <= d <= max(top, 1):
+                raise ValueError(f"control_degree must be between 1 and {max(top, 1)} for {self.scheme} "
+                                 f"degree {self.degree}; got {self.control_degree}")
+            self.control_basis = ControlBasis("bernstein", d)
+        else:
+            if self.control_degree not in (None, 0):
+                raise ValueError("control_degree applies to controls='continuous' only")
+            self.control_basis = ControlBasis("constant", 0)
 
     def with_mesh(self, mesh) -> "DirectCollocation":
         """Same method on another mesh (e.g. from :func:`cyclo_ocp.ocp.refine.refine_mesh`)."""
@@ -199,10 +219,12 @@ class DirectCollocation:
 class CollocationNLP:
     """A transcribed OCP: decision-vector layout, bounds, and IPOPT solvers.
 
-    Decision variables are stored scaled (``x / s_x``, ``u / s_u``, ``tf / s_t``) in the
-    order [mesh states (nx, N+1) | collocation states (nx, m N) | controls | tf]; defects
-    are divided by the state scale, path/terminal constraints by their own scale, the
-    objective by ``obj_scale`` (an NLP parameter, chosen per solve).
+    Decision variables are stored scaled (``x / s_x``, ``u / s_u``, ``tf / s_t``,
+    ``p / s_p``) in the order [mesh states (nx, N+1) | collocation states (nx, m N) |
+    control coefficients (nu, n_c N) | tf | free parameters]; defects are divided by the
+    state scale, path/boundary constraints by their own scale, the objective by
+    ``obj_scale`` (an NLP parameter, chosen per solve). Fixed parameters are NLP
+    parameters (changed per solve without a rebuild).
     """
 
     def __init__(self, ocp: OCP, method: DirectCollocation):
@@ -211,27 +233,35 @@ class CollocationNLP:
         self.mesh = method.mesh
         self.N, self.nx, self.nu, self.npar = method.intervals, ocp.nx, ocp.nu, ocp.n_params
         self.continuous = method.controls == "continuous"
+        self.cb = method.control_basis
+        self.nc = self.n_un = self.cb.n_coef
         sc = ocp.resolved_scaling()
         self.sx, self.su, self.st, self.obj_scale_user = sc.x, sc.u, sc.t, sc.objective
-        self._f = ocp.dynamics_function()
-        self._L = ocp.lagrange_function()
-        self._paths = ocp.path_functions()
-        self._terms = ocp.terminal_functions()
-        self._path_bounds = [self._constraint_bounds(c, h.numel_out(0)) for c, h in zip(ocp.path, self._paths)]
-        self._term_bounds = [self._constraint_bounds(c, g.numel_out(0)) for c, g in zip(ocp.terminal, self._terms)]
+        self.ifree, self.ifix = ocp.free_params, ocp.fixed_params
+        self.nfree, self.nfix = self.ifree.size, self.ifix.size
+        self.sp = sc.p[self.ifree]
+        self._f = ocp.dynamics_fn()
+        self._L = ocp.lagrange_fn()
+        self._M = ocp.mayer_fn()
+        self._paths = ocp.path_fns()
+        self._terms = ocp.boundary_fns()
+        self._path_bounds = [self._constraint_bounds(c, h.numel_out(0), "path") for c, h in zip(ocp.path, self._paths)]
+        self._term_bounds = [self._constraint_bounds(c, g.numel_out(0), "boundary")
+                             for c, g in zip(ocp.terminal, self._terms)]
         self.nh = sum(h.numel_out(0) for h in self._paths)
         self._layout()
+        self._build_outer()
         if method.derivatives == "structured":
             self._build_structured()
         else:
-            self._build()
+            self._build_casadi()
             self._deriv_opts = {}
         self._bounds()
         self._solvers = {}
         self._bounds_ref, self._obj_ref = [(self.lbg, self.ubg)], [1.0]
         self._callback = None
         if method.progress is not None:
-            self._callback = _IterationCallback(self.nw, self.ng, self.npar + 1, method.progress,
+            self._callback = _IterationCallback(self.nw, self.ng, self.nfix + 1, method.progress,
                                                 self._obj_ref, self._bounds_ref)
         self._solver(warm=False)
         self.build_time = time.perf_counter() - t0
@@ -239,8 +269,7 @@ class CollocationNLP:
     # ---- layout --------------------------------------------------------------------
     def _layout(self):
         N, nx, nu, m = self.N, self.nx, self.nu, self.sch.n_colloc
-        self.n_un = self.sch.unodes.size if self.continuous else 1
-        sizes = [("xm", nx * (N + 1)), ("xc", nx * m * N), ("u", nu * self.n_un * N), ("tf", 1)]
+        sizes = [("xm", nx * (N + 1)), ("xc", nx * m * N), ("u", nu * self.nc * N), ("tf", 1), ("p", self.nfree)]
         self.slices, i = {}, 0
         for name, n in sizes:
             self.slices[name] = slice(i, i + n)
@@ -250,278 +279,228 @@ class CollocationNLP:
         c[-1] = 1.0
         self.cmesh = c  # normalised mesh times in [0, 1]
         self.mesh_path_points = np.array([0]) if self.sch.end_is_node else np.arange(N + 1)
+        self.nz = 2 + nx + nu + self.nfree  # point inputs z = [t, tf, x, u, free p]
 
-    def _constraint_bounds(self, con, n):
-        lb, ub = _vec(con.lb, n, 0.0), _vec(con.ub, n, 0.0)
+    def _constraint_bounds(self, con, n, kind):
+        what = f"{kind} constraint {con.name!r}"
+        lb, ub = _vec(con.lb, n, 0.0, f"{what} returns {n} value(s) but lb"), \
+            _vec(con.ub, n, 0.0, f"{what} returns {n} value(s) but ub")
         if np.any(lb > ub):
-            raise ValueError(f"constraint {con.name!r}: lb > ub")
-        scale = _box_scale(lb, ub) if con.scale is None else _vec(con.scale, n, 1.0)
+            raise ValueError(f"{what}: lb > ub")
+        scale = _box_scale(lb, ub) if con.scale is None else _vec(con.scale, n, 1.0, f"{what} scale")
         return lb, ub, scale
 
     def signature(self, obj_scale: float) -> str:
         """Hash of everything the multipliers depend on (layout and scaling)."""
-        key = repr((self.sch.name, self.sch.degree, self.method.controls, self.nx, self.nu, self.nw, self.ng,
-                    np.round(self.mesh, 14).tolist(), self.sx.tolist(), self.su.tolist(), self.st, obj_scale))
+        key = repr((self.sch.name, self.sch.degree, self.method.controls, self.cb.kind, self.cb.degree, self.nx,
+                    self.nu, self.nfree, self.nw, self.ng, np.round(self.mesh, 14).tolist(), self.sx.tolist(),
+                    self.su.tolist(), self.sp.tolist(), self.st, obj_scale))
         return hashlib.sha1(key.encode()).hexdigest()[:16]
 
-    # ---- symbolic construction -------------------------------------------------------
-    def _interval_function(self) -> ca.Function:
-        """SX function of one interval with all scaling folded in."""
-        sch, nx, nu, m, n_un = self.sch, self.nx, self.nu, self.sch.n_colloc, self.n_un
-        sx, su = ca.DM(self.sx), ca.DM(self.su)
-        x0s, Xcs = ca.SX.sym("x0", nx), ca.SX.sym("Xc", nx, m)
-        Us, h, p = ca.SX.sym("U", nu, n_un), ca.SX.sym("h"), ca.SX.sym("p", self.npar)
-        X = ca.horzcat(x0s, Xcs) * ca.repmat(sx, 1, m + 1)
-        U = Us * ca.repmat(su, 1, n_un)
-        n_f = sch.unodes.size
-        Uf = U if self.continuous else ca.repmat(U, 1, n_f)  # control at every f node
-        Xf = X[:, sch.f_index.tolist()]
-        Fv = self._f.map(n_f)(Xf, Uf, p)
-        defect = (X @ ca.DM(sch.A) - h * Fv @ ca.DM(sch.W[sch.f_index])) / ca.repmat(sx, 1, m)
-        xend = (X @ ca.DM(sch.end)) / sx
-        quad = ca.SX(0)
-        if self._L is not None:
-            Lv = self._L.map(n_f)(Xf, Uf, p)
-            quad = self.ocp.objective.lagrange_weight * h * (Lv @ ca.DM(sch.quad[sch.f_index]))
-        rate = ca.SX(0)
-        w = _vec(self.ocp.objective.control_rate_weights, nu, 0.0)
-        if self.continuous and np.any(w != 0):
-            # exact int_0^h w * udot^2 dt of the degree n_un-1 control polynomial
-            sq, wq = np.polynomial.legendre.leggauss(max(n_un, 1))
-            dB = lagrange_basis_derivative(sch.unodes, (sq + 1) / 2)  # (q, n_un)
-            dU = U @ ca.DM(dB.T) / h  # (nu, q) per second
-            rate = ca.dot(ca.DM(w), (dU**2) @ ca.DM(wq / 2)) * h
-        paths = []
-        Up = Uf[:, sch.path_uindex.tolist()]
-        for hfun, (_, _, s) in zip(self._paths, self._path_bounds):
-            paths.append(hfun.map(m)(X[:, 1:], Up, p) / ca.repmat(ca.DM(s), 1, m))
-        path = ca.vec(ca.vertcat(*paths)) if paths else ca.SX(0, 1)
-        if self.continuous:
-            u_start = (Us @ ca.DM(sch.control_weights([0.0])[0]))
-            u_end = (Us @ ca.DM(sch.control_weights([1.0])[0]))
-        else:
-            u_start = u_end = Us
-        return ca.Function("interval", [x0s, Xcs, Us, h, p],
-                           [ca.vec(defect), xend, quad, rate, path, u_start, u_end],
-                           ["x0", "Xc", "U", "h", "p"],
-                           ["defect", "xend", "quad", "rate", "path", "u_start", "u_end"])
+    # ---- symbolic construction: point sets and the outer function -------------------
+    def _full_params(self, pfix, pfree):
+        """The parameter vector p (fixed entries from the NLP parameters, free from w)."""
+        parts = [None] * self.npar
+        for j, i in enumerate(self.ifix):
+            parts[i] = pfix[j]
+        for j, i in enumerate(self.ifree):
+            parts[i] = pfree[j]
+        return ca.vertcat(*parts) if parts else ca.SX(0, 1)
 
-    def _point_path_function(self) -> ca.Function:
-        xs, us, p = ca.SX.sym("x", self.nx), ca.SX.sym("u", self.nu), ca.SX.sym("p", self.npar)
-        x, u = xs * ca.DM(self.sx), us * ca.DM(self.su)
-        vals = [hf(x, u, p) / ca.DM(s) for hf, (_, _, s) in zip(self._paths, self._path_bounds)]
-        return ca.Function("mesh_path", [xs, us, p], [ca.vertcat(*vals) if vals else ca.SX(0, 1)])
+    def _point_function(self, name, fns) -> ca.Function:
+        """phi(z, p_fixed) = [fn(t, x, u, p, tf) for fn in fns] with z = [t, tf, x, u, free p]."""
+        nx, nu = self.nx, self.nu
+        zs, pf = ca.SX.sym("z", self.nz), ca.SX.sym("pfix", self.nfix)
+        t, tf, x, u, pv = zs[0], zs[1], zs[2:2 + nx], zs[2 + nx:2 + nx + nu], zs[2 + nx + nu:]
+        p = self._full_params(pf, pv)
+        out = [fn(t, x, u, p, tf) for fn in fns]
+        return ca.Function(name, [zs, pf], [ca.vertcat(*out) if out else ca.SX(0, 1)], ["z", "pfix"], ["phi"])
 
-    def _terminal_function(self) -> ca.Function:
-        """Scaled terminal constraints and unscaled Mayer cost (incl. time_weight * tf)."""
-        xs, tfs, p = ca.SX.sym("xf", self.nx), ca.SX.sym("tf"), ca.SX.sym("p", self.npar)
-        x, tf = xs * ca.DM(self.sx), tfs * self.st
-        g = [gf(x, p) / ca.DM(s) for gf, (_, _, s) in zip(self._terms, self._term_bounds)]
-        cost = self.ocp.objective.time_weight * tf
-        M = self.ocp.mayer_function()
-        if M is not None:
-            cost = cost + M(tf, x, p)
-        return ca.Function("terminal", [xs, tfs, p], [ca.vertcat(*g) if g else ca.SX(0, 1), cost])
+    def _build_outer(self):
+        """The NLP as ``G(w, P, Phi...) = [J / obj_scale; g]``, linear in the point values Phi.
 
-    def _build(self):
-        N, nx, nu, m, sl = self.N, self.nx, self.nu, self.sch.n_colloc, self.slices
-        w = ca.MX.sym("w", self.nw)
-        P = ca.MX.sym("P", self.npar + 1)  # [params, objective scale]
-        p, obj_scale = P[: self.npar], P[self.npar]
-        Xm = ca.reshape(w[sl["xm"]], nx, N + 1)
-        Xc = ca.reshape(w[sl["xc"]], nx, m * N)
-        U = ca.reshape(w[sl["u"]], nu, self.n_un * N)
-        tf = w[sl["tf"]] * self.st
-        h = tf * ca.DM(self.mesh).T  # (1, N) interval lengths in s
-
-        F = self._interval_function()
-        defect, xend, quad, rate, path, u_start, u_end = F.map(N)(Xm[:, :N], Xc, U, h, p)
-        g = [ca.vec(defect), ca.vec(Xm[:, 1:] - xend)]
-        kinds = [("defect", nx * m * N), ("continuity", nx * N)]
-        if self.continuous and nu and N > 1:
-            g.append(ca.vec(u_start[:, 1:] - u_end[:, :-1]))
-            kinds.append(("control_continuity", nu * (N - 1)))
-        if self.nh:
-            g.append(ca.vec(path))
-            kinds.append(("path", self.nh * m * N))
-            pts = self.mesh_path_points
-            Hm = self._point_path_function()
-            u_pts = ca.horzcat(u_start, u_end[:, -1])[:, pts.tolist()]
-            g.append(ca.vec(Hm.map(pts.size)(Xm[:, pts.tolist()], u_pts, p)))
-            kinds.append(("path_mesh", self.nh * pts.size))
-        G, cost_mayer = self._terminal_function()(Xm[:, N], w[sl["tf"]], p)
-        if G.numel():
-            g.append(G)
-            kinds.append(("terminal", G.numel()))
-        J = cost_mayer + ca.sum2(quad) + ca.sum2(rate)
-        J = J + self._pwc_rate_penalty(U, tf)
-        self.g_kinds = kinds
-        self.ng = sum(n for _, n in kinds)
-        self._w, self._P = w, P
-        self._nlp = {"x": w, "p": P, "f": J / obj_scale, "g": ca.vertcat(*g)}
-        self._J = ca.Function("J", [w, P], [J])
-        self._f_map = self._f.map(N)  # numeric xdot at interval ends
-
-    def _pwc_rate_penalty(self, U, tf):
-        """sum_i w_i sum_k (du_ik)^2 / dt_k between consecutive piecewise-constant values."""
-        w = _vec(self.ocp.objective.control_rate_weights, self.nu, 0.0)
-        if self.continuous or self.N < 2 or not np.any(w != 0):
-            return 0
-        dU2 = (U[:, 1:] - U[:, :-1]) ** 2
-        dt = tf * ca.DM(0.5 * (self.mesh[1:] + self.mesh[:-1])).T
-        return ca.sum2(ca.DM(w * self.su**2).T @ dU2 / dt)
-
-    # ---- structured derivatives --------------------------------------------------------
-    def _build_structured(self):
-        """NLP with derivatives assembled from per-point SX derivatives (see module docstring).
-
-        The model functions only enter through "point sets": each point evaluates
-        ``phi(x, u, p)`` (dynamics, Lagrange integrand, path constraints) at inputs that are
-        a constant linear map ``S`` of the decision vector. Everything else (defects,
-        quadrature, terminal set, Mayer, rate penalties) is an "outer" SX function
-        ``G(w, Phi, P)``, linear in the point values ``Phi``. Then (chain rule)::
-
-            jac g  = G_w + G_Phi  J_Phi  S
-            hess L = L_ww + S' (sum_p mu_p' d2 phi_p) S + A + A',  A = L_wPhi J_Phi S
-
-        with ``mu = dL/dPhi``. ``J_Phi`` and the point Hessians are block diagonal, computed
-        by mapped SX functions of one point (12 + nu inputs for the vehicle), so their cost
-        is linear in the number of points and independent of how the points are coupled.
-        ``L_wPhi`` is non-zero only in the tf row (``h = tf * m_k`` multiplies f), so A
-        needs one vector-Jacobian product per point.
+        The model functions enter only through "point sets": each point evaluates
+        ``phi(z, p_fixed)`` (dynamics, Lagrange integrand, path constraints) at inputs
+        ``z = [t, tf, x, u, p_free]`` that are a constant linear map ``S`` of the decision
+        vector (t = tf * tau is linear in the tf variable). Both derivative modes use this
+        one construction of the defects, quadrature, constraints, rate penalty and cost.
         """
-        N, nx, nu, m, sl, sch = self.N, self.nx, self.nu, self.sch.n_colloc, self.slices, self.sch
-        n_un, n_f, npar = self.n_un, sch.unodes.size, self.npar
-        method = self.method
+        N, nx, nu, m, sl, sch, cb = self.N, self.nx, self.nu, self.sch.n_colloc, self.slices, self.sch, self.cb
+        nc, n_f, nfix = self.nc, sch.unodes.size, self.nfix
         sx, su = ca.DM(self.sx), ca.DM(self.su)
-
-        # --- point functions (physical units)
-        xs, us, ps = ca.SX.sym("x", nx), ca.SX.sym("u", nu), ca.SX.sym("p", npar)
-        parts = [self._f(xs, us, ps)]
-        nL = 0
-        if self._L is not None:
-            parts.append(self._L(xs, us, ps))
-            nL = 1
-        parts += [hf(xs, us, ps) for hf in self._paths]
-        phi_colloc = ca.Function("phi_colloc", [xs, us, ps], [ca.vertcat(*parts)])
-        nh = self.nh
-        path_scale = ca.DM(np.concatenate([s for _, _, s in self._path_bounds])) if nh else ca.DM(0, 1)
-
-        # --- SX decision vector, scaled pieces, point inputs as linear expressions of w
         w = ca.SX.sym("w", self.nw)
-        P = ca.SX.sym("P", npar + 1)
-        p, obj_scale = P[:npar], P[npar]
+        P = ca.SX.sym("P", nfix + 1)  # [fixed params, objective scale]
+        pfix, obj_scale = P[:nfix], P[nfix]
+        pfree = w[sl["p"]] * ca.DM(self.sp)
+        p = self._full_params(pfix, pfree)
         Xm = ca.reshape(w[sl["xm"]], nx, N + 1)
         Xc = ca.reshape(w[sl["xc"]], nx, m * N)
-        Us = ca.reshape(w[sl["u"]], nu, n_un * N)
+        Cs = ca.reshape(w[sl["u"]], nu, nc * N)
         tfs = w[sl["tf"]]
         tf = tfs * self.st
         Xk = [ca.horzcat(Xm[:, k], Xc[:, k * m:(k + 1) * m]) * ca.repmat(sx, 1, m + 1) for k in range(N)]
-        Usk = [Us[:, k * n_un:(k + 1) * n_un] for k in range(N)]
-        Uk = [u_ * ca.repmat(su, 1, n_un) for u_ in Usk]
-        Ufk = Uk if self.continuous else [ca.repmat(u_, 1, n_f) for u_ in Uk]
+        Csk = [Cs[:, k * nc:(k + 1) * nc] for k in range(N)]
+        Ck = [c_ * ca.repmat(su, 1, nc) for c_ in Csk]  # physical coefficients
+        Bf = ca.DM(cb.values(sch.unodes).T)  # (nc, n_f): control at the f nodes
+        b0, b1 = ca.DM(cb.values([0.0]).T), ca.DM(cb.values([1.0]).T)
         fidx = sch.f_index.tolist()
-        Zf = ca.horzcat(*[ca.vertcat(Xk[k][:, fidx], Ufk[k]) for k in range(N)])
-        if self.continuous:
-            cw0, cw1 = ca.DM(sch.control_weights([0.0])[0]), ca.DM(sch.control_weights([1.0])[0])
-            us_start, us_end = [u_ @ cw0 for u_ in Usk], [u_ @ cw1 for u_ in Usk]
-        else:
-            us_start = us_end = Usk
-        sets = [("colloc", phi_colloc, Zf)]
-        pts = self.mesh_path_points
+
+        def zcols(t_row, X, U):
+            n = X.size2()
+            return ca.vertcat(t_row, ca.repmat(tf, 1, n), X, U, ca.repmat(pfree, 1, n))
+
+        c = self.cmesh
+        Zf = ca.horzcat(*[zcols(tf * ca.DM(c[k] + self.mesh[k] * sch.unodes).T, Xk[k][:, fidx], Ck[k] @ Bf)
+                          for k in range(N)])
+        nL = 1 if self._L is not None else 0
+        sets = [("colloc", self._point_function("phi_colloc", [self._f] + ([self._L] if nL else []) + self._paths),
+                 Zf)]
+        nh, pts = self.nh, self.mesh_path_points
         if nh:
-            u_all = ca.horzcat(*us_start, us_end[-1]) * ca.repmat(su, 1, N + 1)
-            Zm = ca.vertcat(Xm[:, pts.tolist()] * ca.repmat(sx, 1, pts.size), u_all[:, pts.tolist()])
-            psi = ca.Function("phi_mesh", [xs, us, ps], [ca.vertcat(*[hf(xs, us, ps) for hf in self._paths])])
-            sets.append(("mesh", psi, Zm))
+            u_all = ca.horzcat(*[c_ @ b0 for c_ in Ck], Ck[-1] @ b1)
+            Zm = zcols(tf * ca.DM(c[pts]).T, Xm[:, pts.tolist()] * ca.repmat(sx, 1, pts.size), u_all[:, pts.tolist()])
+            sets.append(("mesh", self._point_function("phi_mesh", self._paths), Zm))
         Phis = [ca.SX.sym(f"Phi_{name}", fn.numel_out(0), Z.size2()) for name, fn, Z in sets]
         Smats = [ca.evalf(ca.jacobian(ca.vec(Z), w)) for _, _, Z in sets]
+        path_scale = ca.DM(np.concatenate([s for _, _, s in self._path_bounds])) if nh else ca.DM(0, 1)
 
-        # --- the outer function G(w, Phi, P) = [J / obj_scale; g]
         A, Wf = ca.DM(sch.A), ca.DM(sch.W[sch.f_index])
         end, quadw = ca.DM(sch.end), ca.DM(sch.quad[sch.f_index])
-        lw = self.ocp.objective.lagrange_weight
-        wr = _vec(self.ocp.objective.control_rate_weights, nu, 0.0)
         Phi = Phis[0]
-        defects, conts, paths, J = [], [], [], 0
+        PhiL = ca.SX.sym("Phi_L", 1, N * n_f)  # the Lagrange row, kept apart for the objective
+        defects, conts, paths, quad = [], [], [], 0
         for k in range(N):
             cols = list(range(k * n_f, (k + 1) * n_f))
             hk = tf * float(self.mesh[k])
-            Fk = Phi[:nx, cols]
-            defects.append(ca.vec((Xk[k] @ A - hk * Fk @ Wf) / ca.repmat(sx, 1, m)))
+            defects.append(ca.vec((Xk[k] @ A - hk * Phi[:nx, cols] @ Wf) / ca.repmat(sx, 1, m)))
             conts.append(Xm[:, k + 1] - (Xk[k] @ end) / sx)
             if nL:
-                J = J + lw * hk * (Phi[nx, cols] @ quadw)
-            if self.continuous and np.any(wr != 0):
-                sq, wq = np.polynomial.legendre.leggauss(max(n_un, 1))
-                dB = lagrange_basis_derivative(sch.unodes, (sq + 1) / 2)
-                dU = Uk[k] @ ca.DM(dB.T) / hk
-                J = J + ca.dot(ca.DM(wr), (dU**2) @ ca.DM(wq / 2)) * hk
+                quad = quad + hk * (PhiL[0, cols] @ quadw)
             if nh:
                 pcols = [k * n_f + int(j) for j in sch.path_uindex]
                 paths.append(ca.vec(Phi[nx + nL:, pcols] / ca.repmat(path_scale, 1, m)))
         g = [ca.vertcat(*defects), ca.vertcat(*conts)]
         kinds = [("defect", nx * m * N), ("continuity", nx * N)]
         if self.continuous and nu and N > 1:
-            g.append(ca.vertcat(*[us_start[k] - us_end[k - 1] for k in range(1, N)]))
+            g.append(ca.vertcat(*[Csk[k] @ b0 - Csk[k - 1] @ b1 for k in range(1, N)]))
             kinds.append(("control_continuity", nu * (N - 1)))
         if nh:
             g.append(ca.vertcat(*paths))
             kinds.append(("path", nh * m * N))
             g.append(ca.vec(Phis[1] / ca.repmat(path_scale, 1, pts.size)))
             kinds.append(("path_mesh", nh * pts.size))
-        Gt, cost_mayer = self._terminal_function()(Xm[:, N], tfs, p)
-        if Gt.numel():
-            g.append(Gt)
-            kinds.append(("terminal", Gt.numel()))
-        J = J + cost_mayer + self._pwc_rate_penalty(Us, tf)
+        x0, xf = Xm[:, 0] * sx, Xm[:, N] * sx
+        gb = [gf(tf, x0, xf, p) / ca.DM(s) for gf, (_, _, s) in zip(self._terms, self._term_bounds)]
+        if gb:
+            g.append(ca.vertcat(*gb))
+            kinds.append(("terminal", sum(v.numel() for v in gb)))
+        obj = self.ocp.objective
+        value = obj.time_weight * tf + obj.lagrange_weight * quad
+        if self._M is not None:
+            value = value + self._M(tf, x0, xf, p)
+        J = obj.sign * value + self._rate_penalty(Ck, tf)  # minimised; reported as sign * J
         self.g_kinds = kinds
         self.ng = sum(n for _, n in kinds)
-        G = ca.vertcat(J / obj_scale, *g)
-        Phiv = [ca.vec(Ph) for Ph in Phis]
-        # The objective sees the points only through the Lagrange integrand: give it its
-        # own small point function so that f and grad f do not evaluate the dynamics.
-        PhiL = ca.SX.sym("Phi_L", 1, N * n_f)
-        J_of_L = ca.substitute(J, Phi[nx:nx + 1, :] if nL else ca.SX(0, 1), PhiL if nL else ca.SX(0, 1))
-        if ca.depends_on(J_of_L, Phiv[0]) or (len(Phiv) > 1 and ca.depends_on(J_of_L, Phiv[1])):
-            raise RuntimeError("internal: the objective depends on point values other than the Lagrange term")
-        J_fn = ca.Function("nlp_objective", [w, P, PhiL], [ca.densify(J_of_L / obj_scale)])
-        L_point = ca.Function("phi_lagrange", [xs, us, ps], [self._L(xs, us, ps) if nL else ca.SX(0)])
+        J_of_Phi = ca.substitute(J, PhiL, Phi[nx:nx + 1, :]) if nL else J
+        G = ca.vertcat(J_of_Phi / obj_scale, *g)
+        self._outer = dict(w=w, P=P, Phis=Phis, sets=sets, Smats=Smats, G=G, nL=nL, PhiL=PhiL,
+                           J_fn=ca.Function("nlp_objective", [w, P, PhiL], [ca.densify(J / obj_scale)]),
+                           G_fn=ca.Function("nlp_outer", [w, P, *Phis], [G]))
+        self._f_map = self._f.map(N)  # numeric xdot at interval ends
 
-        # --- symbolic derivatives of the (cheap) outer function
+    def _rate_penalty(self, Ck, tf):
+        """Control-rate penalty from the physical control coefficients ``Ck`` (one place for both modes).
+
+        Continuous controls: the exact ``int w_i udot_i^2 dt`` of the interval polynomials
+        (Gauss quadrature with ``degree`` points is exact for the degree 2(d-1) integrand).
+        Piecewise constant: ``sum_i w_i sum_k (du_ik)^2 / dt_k`` over consecutive values,
+        ``dt_k`` the distance between the interval midpoints.
+        """
+        w = _vec(self.ocp.objective.control_rate_weights, self.nu, 0.0, "control_rate_weights")
+        if not np.any(w != 0):
+            return 0
+        wd = ca.DM(w)
+        if self.continuous:
+            sq, wq = np.polynomial.legendre.leggauss(max(self.cb.degree, 1))
+            dB = ca.DM(self.cb.derivatives((sq + 1) / 2).T)  # (nc, q) per unit tau
+            total = 0
+            for k, C in enumerate(Ck):
+                hk = tf * float(self.mesh[k])
+                dU = C @ dB / hk  # (nu, q) per second
+                total = total + ca.dot(wd, (dU**2) @ ca.DM(wq / 2)) * hk
+            return total
+        if self.N < 2:
+            return 0
+        U = ca.horzcat(*Ck)
+        dt = tf * ca.DM(0.5 * (self.mesh[1:] + self.mesh[:-1])).T
+        return ca.sum2(wd.T @ ((U[:, 1:] - U[:, :-1]) ** 2) / dt)
+
+    # ---- derivative modes ----------------------------------------------------------------
+    def _mapped(self, fn, npt, jit=False):
+        method = self.method
+        fn = maybe_jit(fn) if (jit and method.jit) else fn
+        nthreads = max(int(method.threads), 1)
+        return fn.map(npt, "thread", nthreads) if nthreads > 1 else fn.map(npt)
+
+    def _build_casadi(self):
+        """CasADi's automatic derivatives of the whole NLP (MX graph over mapped point functions)."""
+        o, nfix = self._outer, self.nfix
+        wm, Pm = ca.MX.sym("w", self.nw), ca.MX.sym("P", nfix + 1)
+        vals = []
+        for (_, fn, Z), S in zip(o["sets"], o["Smats"]):
+            Zm = ca.reshape(ca.mtimes(S, wm), self.nz, Z.size2())
+            vals.append(fn.map(Z.size2())(Zm, Pm[:nfix]))
+        G = o["G_fn"](wm, Pm, *vals)
+        self._w, self._P = wm, Pm
+        self._nlp = {"x": wm, "p": Pm, "f": G[0], "g": G[1:]}
+        self._J = ca.Function("J", [wm, Pm], [G[0] * Pm[nfix]])
+
+    def _build_structured(self):
+        """NLP with derivatives assembled from per-point SX derivatives (see module docstring).
+
+        With the outer function ``G(w, Phi, P)`` linear in the point values (chain rule)::
+
+            jac g  = G_w + G_Phi  J_Phi  S
+            hess L = L_ww + S' (sum_p mu_p' d2 phi_p) S + A + A',  A = L_wPhi J_Phi S
+
+        with ``mu = dL/dPhi``. ``J_Phi`` and the point Hessians are block diagonal, computed
+        by mapped SX functions of one point, so their cost is linear in the number of
+        points and independent of how the points are coupled. ``L_wPhi`` is non-zero only
+        in the rows of the variables that multiply point values (tf: ``h = tf * m_k``
+        multiplies f), so A needs one vector-Jacobian product per such row and point.
+        """
+        o, nfix, nz = self._outer, self.nfix, self.nz
+        w, P, Phis, sets, Smats, G = o["w"], o["P"], o["Phis"], o["sets"], o["Smats"], o["G"]
+        zs, pfs = ca.SX.sym("z", nz), ca.SX.sym("pfix", nfix)
         lam_f, lam_g = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", self.ng)
         Lag = ca.dot(ca.vertcat(lam_f, lam_g), G)
         gw = ca.gradient(Lag, w)
-        Lww = ca.jacobian(gw, w)
-        Gw = ca.jacobian(G[1:], w)
-        jac = Gw
-        hess = Lww
-        mus, nus, rows = [], [], []
+        jac = ca.jacobian(G[1:], w)
+        hess = ca.jacobian(gw, w)
+        mus, nus = [], []
         Jsyms, Hsyms, Vsyms, point_fns = [], [], [], []
-        z = ca.vertcat(xs, us)
+        Phiv = [ca.vec(Ph) for Ph in Phis]
         for (name, fn, Z), Ph, Pv, S in zip(sets, Phis, Phiv, Smats):
             nphi, npt = Ph.shape
-            phi = fn(xs, us, ps)
-            # point derivative functions
-            Jp = ca.jacobian(phi, z)
+            phi = fn(zs, pfs)
+            Jp = ca.jacobian(phi, zs)
             mu = ca.SX.sym("mu", nphi)
-            LPP = ca.jacobian(ca.gradient(Lag, Pv), Pv)
-            if LPP.nnz():
+            if ca.jacobian(ca.gradient(Lag, Pv), Pv).nnz():
                 raise RuntimeError("internal: the outer NLP function must be linear in the point values")
             LwP = ca.jacobian(gw, Pv)
             r_idx = sorted(set(LwP.sparsity().row()))
             nr = len(r_idx)
             nu_sym = ca.SX.sym("nu", nphi, nr)
-            Hp = ca.hessian(ca.dot(mu, phi), z)[0]
-            Vp = ca.horzcat(*[ca.gradient(ca.dot(nu_sym[:, r], phi), z) for r in range(nr)]) if nr \
-                else ca.SX(z.numel(), 0)
-            fJ = ca.Function(f"{name}_jac", [xs, us, ps], [phi, Jp], {"cse": True})
-            fH = ca.Function(f"{name}_hess", [xs, us, ps, mu, nu_sym], [phi, Hp, Vp], {"cse": True})
+            Hp = ca.hessian(ca.dot(mu, phi), zs)[0]
+            Vp = ca.horzcat(*[ca.gradient(ca.dot(nu_sym[:, r], phi), zs) for r in range(nr)]) if nr \
+                else ca.SX(nz, 0)
+            fJ = ca.Function(f"{name}_jac", [zs, pfs], [phi, Jp], {"cse": True})
+            fH = ca.Function(f"{name}_hess", [zs, pfs, mu, nu_sym], [phi, Hp, Vp], {"cse": True})
             point_fns.append((fn, fJ, fH))
             # assembly symbols (nonzeros of the mapped outputs, cast to block-diagonal)
             Jsym = ca.SX.sym(f"J_{name}", ca.repmat(Jp.sparsity(), 1, npt))
             Hsym = ca.SX.sym(f"H_{name}", ca.repmat(Hp.sparsity(), 1, npt))
-            Vsym = ca.SX.sym(f"V_{name}", z.numel(), nr * npt)
+            Vsym = ca.SX.sym(f"V_{name}", nz, nr * npt)
             Jblk = ca.sparsity_cast(Jsym, ca.diagcat(*[Jp.sparsity()] * npt))
             Hblk = ca.sparsity_cast(Hsym, ca.diagcat(*[Hp.sparsity()] * npt))
             jac = jac + ca.mtimes([ca.jacobian(G[1:], Pv), Jblk, S])
@@ -536,37 +515,32 @@ class CollocationNLP:
             Jsyms.append(Jsym)
             Hsyms.append(Hsym)
             Vsyms.append(Vsym)
-            rows.append(nr)
-        G_fn = ca.Function("nlp_outer", [w, P, *Phis], [G])
         jac_fn = ca.Function("nlp_jac_assembly", [w, P, *Phis, *Jsyms], [G[1:], jac])
         mu_fn = ca.Function("nlp_multipliers", [w, P, lam_f, lam_g], [*mus, *nus])
         hess_fn = ca.Function("nlp_hess_assembly", [w, P, lam_f, lam_g, *Phis, *Hsyms, *Vsyms], [ca.triu(hess)])
+        # The objective sees the points only through the Lagrange integrand: give it its
+        # own small point function so that f and grad f do not evaluate the dynamics.
+        L_point = self._point_function("phi_lagrange", [self._L] if o["nL"] else [])
 
         # --- MX wrappers handed to IPOPT
-        wm, Pm = ca.MX.sym("w", self.nw), ca.MX.sym("P", npar + 1)
+        wm, Pm = ca.MX.sym("w", self.nw), ca.MX.sym("P", nfix + 1)
         lfm, lgm = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", self.ng)
-        pm = Pm[:npar]
-        nthreads = max(int(method.threads), 1)
-
-        def mapped(fn, npt, jit=False):
-            fn = maybe_jit(fn) if (jit and method.jit) else fn
-            return fn.map(npt, "thread", nthreads) if nthreads > 1 else fn.map(npt)
-
-        Zs = [ca.reshape(ca.mtimes(S, wm), nx + nu, S.size1() // (nx + nu)) for S in Smats]
+        pm = Pm[:nfix]
+        Zs = [ca.reshape(ca.mtimes(S, wm), nz, S.size1() // nz) for S in Smats]
         vals, jacs, mu_out = [], [], mu_fn(wm, Pm, lfm, lgm)
         hvals, hblocks, vblocks = [], [], []
         for i, ((fn, fJ, fH), Z) in enumerate(zip(point_fns, Zs)):
             npt = Z.size2()
-            vals.append(mapped(fn, npt)(Z[:nx, :], Z[nx:, :], pm))
-            phi_j, J_j = mapped(fJ, npt, jit=True)(Z[:nx, :], Z[nx:, :], pm)
-            jacs.append((phi_j, J_j))
-            phi_h, H_h, V_h = mapped(fH, npt, jit=True)(Z[:nx, :], Z[nx:, :], pm, mu_out[i], mu_out[len(sets) + i])
+            vals.append(self._mapped(fn, npt)(Z, pm))
+            jacs.append(self._mapped(fJ, npt, jit=True)(Z, pm))
+            phi_h, H_h, V_h = self._mapped(fH, npt, jit=True)(Z, pm, mu_out[i], mu_out[len(sets) + i])
             hvals.append(phi_h)
             hblocks.append(H_h)
             vblocks.append(V_h)
-        Gm = G_fn(wm, Pm, *vals)
-        Lvals = mapped(L_point, Zs[0].size2())(Zs[0][:nx, :], Zs[0][nx:, :], pm) if nL else ca.MX(1, N * n_f)
-        Jm = ca.densify(J_fn(wm, Pm, Lvals))
+        Gm = o["G_fn"](wm, Pm, *vals)
+        npt0 = Zs[0].size2()
+        Lvals = self._mapped(L_point, npt0)(Zs[0], pm) if o["nL"] else ca.MX(1, npt0)
+        Jm = ca.densify(o["J_fn"](wm, Pm, Lvals))
         gm, jac_m = jac_fn(wm, Pm, *[a for a, _ in jacs], *[b for _, b in jacs])
         Hm = hess_fn(wm, Pm, lfm, lgm, *hvals, *hblocks, *vblocks)
         self._w, self._P = wm, Pm
@@ -576,8 +550,7 @@ class CollocationNLP:
             "hess_lag": ca.Function("nlp_hess_l", [wm, Pm, lfm, lgm], [Hm], ["x", "p", "lam_f", "lam_g"],
                                     ["hess_gamma_x_x"]),
         }
-        self._J = ca.Function("J", [wm, Pm], [Jm * Pm[npar]])  # unscaled, as the legacy path
-        self._f_map = self._f.map(N)
+        self._J = ca.Function("J", [wm, Pm], [Jm * Pm[nfix]])  # unscaled
 
     # ---- numeric bounds ----------------------------------------------------------------
     def _bounds(self):
@@ -592,10 +565,12 @@ class CollocationNLP:
         xml[: self.nx], xmu[: self.nx] = x0l, x0u
         lbx[sl["xm"]], ubx[sl["xm"]] = xml, xmu
         lbx[sl["xc"]], ubx[sl["xc"]] = np.tile(xl, m * N), np.tile(xu, m * N)
-        lbx[sl["u"]] = np.tile(ocp.u_lb / self.su, self.n_un * N)
-        ubx[sl["u"]] = np.tile(ocp.u_ub / self.su, self.n_un * N)
+        # every coefficient within the control bounds: the whole polynomial is (convex hull)
+        lbx[sl["u"]] = np.tile(ocp.u_lb / self.su, self.nc * N)
+        ubx[sl["u"]] = np.tile(ocp.u_ub / self.su, self.nc * N)
         tl, tu = ocp.tf_bounds()
         lbx[sl["tf"]], ubx[sl["tf"]] = tl / self.st, tu / self.st
+        lbx[sl["p"]], ubx[sl["p"]] = ocp.p_lb[self.ifree] / self.sp, ocp.p_ub[self.ifree] / self.sp
         lbg, ubg = [], []
         for kind, n in self.g_kinds:
             if kind in ("defect", "continuity", "control_continuity"):
@@ -627,12 +602,16 @@ class CollocationNLP:
 
     # ---- times of all nodes ------------------------------------------------------------
     def node_times(self, tf: float):
-        """Mesh times (N+1,), collocation times (N, m), control times (N,) or (N, n_un), in s."""
+        """Mesh times (N+1,), collocation times (N, m), control coefficient times, in s.
+
+        The control times are the interval starts (N,) for piecewise-constant controls,
+        else the abscissae r/d of the Bernstein coefficients (N, d + 1).
+        """
         c, mesh = self.cmesh, self.mesh
         t_mesh = tf * c
         t_col = tf * (c[:-1, None] + mesh[:, None] * self.sch.tau[None, :])
         if self.continuous:
-            t_u = tf * (c[:-1, None] + mesh[:, None] * self.sch.unodes[None, :])
+            t_u = tf * (c[:-1, None] + mesh[:, None] * self.cb.greville()[None, :])
         else:
             t_u = t_mesh[:-1]
         return t_mesh, t_col, t_u
@@ -642,15 +621,18 @@ class CollocationNLP:
         u0 = np.clip(np.zeros(self.nu), self.ocp.u_lb, self.ocp.u_ub)
         return np.tile(u0, (n, 1))
 
-    def initial_guess(self, guess=None) -> np.ndarray:
+    def initial_guess(self, guess=None, params=None) -> np.ndarray:
         """Scaled decision vector from ``None``, a :class:`TrajectoryGuess` or a :class:`Solution`."""
         ocp = self.ocp
+        p_guess = np.array(ocp.params if params is None else params, float)
         if isinstance(guess, Solution):
             if guess.nx != self.nx or guess.nu != self.nu:
                 raise ValueError("warm-start Solution has different state/control sizes")
             tf = guess.tf
             x_of = guess.state_at
             u_of = guess.control_at
+            if params is None and guess.p is not None and np.size(guess.p) == self.npar:
+                p_guess[self.ifree] = np.asarray(guess.p, float)[self.ifree]
         else:
             if guess is None:
                 finite0 = np.isfinite(ocp.x0_lb) & np.isfinite(ocp.x0_ub)
@@ -661,6 +643,8 @@ class CollocationNLP:
             tf = float(guess.tf if guess.tf is not None else ts[-1])
             span = ts[-1] - ts[0] if ts[-1] > ts[0] else 1.0
             xs = np.asarray(guess.x, float).reshape(ts.size, self.nx)
+            if params is None and getattr(guess, "p", None) is not None:
+                p_guess[self.ifree] = _vec(guess.p, self.npar, 0.0, "TrajectoryGuess.p")[self.ifree]
 
             def x_of(t, ts=ts, xs=xs, span=span, tf=tf):
                 return interp_columns(ts[0] + np.asarray(t) / tf * span, ts, xs)
@@ -676,9 +660,7 @@ class CollocationNLP:
 
         tl, tu = ocp.tf_bounds()
         tf = float(np.clip(tf, tl, tu)) if ocp.free_time else tl
-        t_mesh, t_col, t_u = self.node_times(tf)
-        if not self.continuous:  # sample each interval's control at its midpoint
-            t_u = 0.5 * (t_mesh[:-1] + t_mesh[1:])
+        t_mesh, t_col, _ = self.node_times(tf)
         clipx = lambda v: np.clip(v, ocp.x_lb, ocp.x_ub)  # noqa: E731
         w0 = np.zeros(self.nw)
         xm = clipx(np.atleast_2d(x_of(t_mesh)))
@@ -687,9 +669,17 @@ class CollocationNLP:
         xc = clipx(np.atleast_2d(x_of(t_col.ravel())))
         w0[self.slices["xc"]] = (xc / self.sx).ravel()
         if self.nu:
-            uu = np.clip(np.atleast_2d(u_of(t_u.ravel())), ocp.u_lb, ocp.u_ub)
-            w0[self.slices["u"]] = (uu / self.su).ravel()
+            # coefficients that reproduce the guess at interior points of each interval
+            # (exact for a polynomial guess of the same degree), then clipped to the bounds
+            s = self.cb.fit_points()
+            t_fit = t_mesh[:-1, None] + np.diff(t_mesh)[:, None] * s[None, :]
+            vals = np.atleast_2d(u_of(t_fit.ravel())).reshape(self.N, s.size, self.nu)
+            coef = np.einsum("rs,ksi->kri", np.linalg.inv(self.cb.values(s)), vals)
+            coef = np.clip(coef, ocp.u_lb, ocp.u_ub)
+            w0[self.slices["u"]] = (coef.reshape(-1, self.nu) / self.su).ravel()
         w0[self.slices["tf"]] = tf / self.st
+        pf = np.clip(p_guess[self.ifree], ocp.p_lb[self.ifree], ocp.p_ub[self.ifree])
+        w0[self.slices["p"]] = pf / self.sp
         return w0
 
     # ---- solve -------------------------------------------------------------------------
@@ -703,7 +693,8 @@ class CollocationNLP:
             (works across meshes and schemes); on the identical NLP its multipliers are
             reused too (primal-dual warm start).
         params : array_like, optional
-            Parameter values overriding ``ocp.params`` (no rebuild needed).
+            Parameter vector overriding ``ocp.params``: new values of the fixed entries
+            (no rebuild needed) and new guesses of the free ones.
         x0 : array_like, optional
             Fixed initial state overriding the problem's initial box.
         warm_start : {'auto', 'primal', 'full'}
@@ -713,59 +704,62 @@ class CollocationNLP:
         -------
         Solution
         """
-        pvals = self.ocp.params if params is None else _vec(params, self.npar, 0.0)
+        pvals = self.ocp.params.copy() if params is None else _vec(params, self.npar, 0.0, "params")
         lbx, ubx = self.lbx.copy(), self.ubx.copy()
         if x0 is not None:
-            x0s = _vec(x0, self.nx, 0.0) / self.sx
+            x0s = _vec(x0, self.nx, 0.0, "x0") / self.sx
             lbx[: self.nx], ubx[: self.nx] = x0s, x0s
-        w0 = np.clip(self.initial_guess(guess), lbx, ubx)
+        w0 = np.clip(self.initial_guess(guess, params), lbx, ubx)
+        P = pvals[self.ifix]
         if isinstance(guess, Solution) and guess.obj_scale and warm_start != "primal":
             obj_scale = guess.obj_scale
         elif self.obj_scale_user is not None:
             obj_scale = float(self.obj_scale_user)
         else:
-            obj_scale = self._auto_objective_scale(w0, pvals)
+            obj_scale = self._auto_objective_scale(w0, P)
         full = (isinstance(guess, Solution) and warm_start in ("auto", "full") and guess.lam_x is not None
                 and guess.signature == self.signature(obj_scale))
         if warm_start == "full" and not full:
             raise ValueError("full warm start needs a Solution of the identical NLP")
-        args = dict(x0=w0, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg, p=np.append(pvals, obj_scale))
+        args = dict(x0=w0, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg, p=np.append(P, obj_scale))
         if full:
             args.update(lam_x0=guess.lam_x, lam_g0=guess.lam_g)
         solver = self._solver(warm=full)
-        self._obj_ref[0] = obj_scale
+        self._obj_ref[0] = obj_scale * self.ocp.objective.sign
         if self._callback is not None:
             self._callback.iteration = 0
         res = solver(**args)
         return self._make_solution(res, solver.stats(), pvals, obj_scale)
 
-    def _auto_objective_scale(self, w0, pvals) -> float:
+    def _auto_objective_scale(self, w0, pfix) -> float:
         """|J| at the initial guess, clipped to [1e-2, 1e6] (1 when the guess gives ~0)."""
-        J0 = abs(float(self._J(w0, np.append(pvals, 1.0))))
+        J0 = abs(float(self._J(w0, np.append(pfix, 1.0))))
         return float(np.clip(J0, 1e-2, 1e6)) if np.isfinite(J0) and J0 > 1e-6 else 1.0
 
     def _make_solution(self, res, stats, pvals, obj_scale) -> Solution:
         N, nx, nu, m, sl = self.N, self.nx, self.nu, self.sch.n_colloc, self.slices
         w = np.asarray(res["x"]).ravel()
         tf = float(w[sl["tf"]][0] * self.st)
+        p = np.array(pvals, float)
+        p[self.ifree] = w[sl["p"]] * self.sp
         x_mesh = w[sl["xm"]].reshape(N + 1, nx) * self.sx
         x_col = w[sl["xc"]].reshape(N, m, nx) * self.sx
-        uflat = w[sl["u"]].reshape(-1, nu) * self.su if nu else np.zeros((N * self.n_un, 0))
-        u = uflat.reshape(N, self.n_un, nu) if self.continuous else uflat.reshape(N, nu)
+        uflat = w[sl["u"]].reshape(-1, nu) * self.su if nu else np.zeros((N * self.nc, 0))
+        u = uflat.reshape(N, self.nc, nu) if self.continuous else uflat.reshape(N, nu)
         t_mesh, t_col, t_u = self.node_times(tf)
         # xdot at both ends of each interval with that interval's control (HS interpolation)
         if self.continuous:
-            u_s = np.einsum("r,kri->ki", self.sch.control_weights([0.0])[0], u)
-            u_e = np.einsum("r,kri->ki", self.sch.control_weights([1.0])[0], u)
+            u_s = np.einsum("r,kri->ki", self.cb.values([0.0])[0], u)
+            u_e = np.einsum("r,kri->ki", self.cb.values([1.0])[0], u)
         else:
             u_s = u_e = u
-        f0 = np.asarray(self._f_map(x_mesh[:-1].T, u_s.T, pvals)).T
-        f1 = np.asarray(self._f_map(x_mesh[1:].T, u_e.T, pvals)).T
+        f0 = np.asarray(self._f_map(t_mesh[:-1], x_mesh[:-1].T, u_s.T, p, tf)).T
+        f1 = np.asarray(self._f_map(t_mesh[1:], x_mesh[1:].T, u_e.T, p, tf)).T
         time_fn = sum(v for k, v in stats.items() if k.startswith("t_wall_nlp"))
         return Solution(
             status=str(stats.get("return_status", "unknown")),
             success=bool(stats.get("success", False)),
-            objective=float(res["f"]) * obj_scale,
+            objective=float(res["f"]) * obj_scale * self.ocp.objective.sign,
             tf=tf,
             iterations=int(stats.get("iter_count", -1)),
             solve_time=float(stats.get("t_wall_total", np.nan)),
@@ -788,4 +782,8 @@ class CollocationNLP:
             build_time=self.build_time,
             state_names=list(self.ocp.state_names),
             control_names=list(self.ocp.control_names),
+            p=p,
+            param_names=list(self.ocp.param_names),
+            control_basis=self.cb.kind,
+            control_degree=self.cb.degree,
         )
