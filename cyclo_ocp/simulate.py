@@ -15,15 +15,17 @@ from . import cli
 from .jsonable import write_json
 from .names import state_key_dict
 from .results import OutputDir, base_summary
-from .results.plots import plot_trajectory
 from .results.trajectory_csv import write_trajectory_csv
-from .sim.metrics import energy_summary
-from .spec import edge_controls, load_problem, simulate_problem
+from .spec.loading import load_problem
 
 
 def main(args) -> int:
     started = time.perf_counter()
     problem = load_problem(args.problem, args.sets)
+    # the models (CasADi, SciPy) load only once the problem file has passed its checks
+    from .sim.metrics import energy_summary
+    from .spec.prepare import edge_controls, simulate_problem
+
     with OutputDir(args.out or cli.default_out("simulate", problem.name), "simulate") as out:
         res = simulate_problem(problem, str(args.problem))
         prep, tr, figs = res.prepared, res.trajectory, res.figures
@@ -43,6 +45,8 @@ def main(args) -> int:
         summary.update(energy_summary(tr))
         write_trajectory_csv(out.path("trajectory.csv"), tr, prep.model)
         if len(tr.t) > 1:
+            from .results.plots import plot_trajectory  # matplotlib only when there is a plot
+
             summary["plots"] = plot_trajectory(tr, prep.model, out.tmp, problem.name)
         summary["wall_time_s"] = time.perf_counter() - started
         write_json(out.path("summary.json"), summary)

@@ -18,14 +18,15 @@ import numpy as np
 from . import cli
 from .jsonable import write_json
 from .results import OutputDir, base_summary
-from .results.plots import plot_trajectory
 from .results.trajectory_csv import write_trajectory_csv
-from .sim.metrics import energy_summary, manoeuvre_figures
-from .spec import ProblemError, edge_controls, load_problem, solve_problem
+from .spec.loading import load_problem
 
 
 def solve_summary(problem, res, started: float, problem_path) -> dict:
     """summary.json of a solve: status, objective, time, energy, mesh, verification, rounds."""
+    from .sim.metrics import energy_summary, manoeuvre_figures
+    from .spec.prepare import edge_controls
+
     sol, tr, prep = res.solution, res.trajectory, res.prepared
     cfg = prep.model.config
     figs = manoeuvre_figures(tr, problem.manoeuvre, cfg.hull.length_m.value, cfg.hull.diameter_m.value) \
@@ -49,6 +50,10 @@ def main(args) -> int:
     started = time.perf_counter()
     problem = load_problem(args.problem, args.sets)
     where = str(args.problem)
+    # the models (CasADi, SciPy) load only once the problem file has passed its checks
+    from .spec.errors import ProblemError
+    from .spec.solve import solve_problem
+
     if problem.ocp is None:
         raise ProblemError(where, "ocp", "the problem has no 'ocp' section")
     with OutputDir(args.out or cli.default_out("solve", problem.name), "solve") as out:
@@ -59,6 +64,8 @@ def main(args) -> int:
         if tr is not None and len(tr.t) > 1:
             write_trajectory_csv(out.path("trajectory.csv"), tr, res.prepared.model)
             tc = np.linspace(0, res.solution.tf, 400)
+            from .results.plots import plot_trajectory  # matplotlib only when there is a plot
+
             summary["plots"] = plot_trajectory(tr, res.prepared.model, out.tmp, f"{problem.name} (re-simulated)",
                                                [("collocation", res.solution.state_at(tc))])
         summary["wall_time_s"] = time.perf_counter() - started

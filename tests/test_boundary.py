@@ -157,3 +157,17 @@ def test_template_problem_loads_and_covers_every_section():
     for section in Problem.model_fields:
         assert f"{section}:" in text, section
     assert problem.ocp is not None and problem.simulation is not None
+
+
+def test_readme_python_example_runs(tmp_path, monkeypatch):
+    """The README's Python example, run as a user would (from the project root's problems)."""
+    import re
+
+    text = (ROOT / "README.md").read_text()
+    block = re.search(r"### From Python\n\n```python\n(.*?)```", text, re.S).group(1)
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "problems").symlink_to(ROOT / "problems")
+    scope: dict = {}
+    exec(compile(block, "README.md", "exec"), scope)
+    assert scope["result"].status == "optimal"
+    assert (tmp_path / "runs" / "mine" / "plan.png").is_file()

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from cyclo_ocp.propeller import aero, kinematics
-from cyclo_ocp.propeller.reference import (_half_tube_speed, evaluate, evaluate_many, load_rotor,
-                                           mass_flow_speed, phase_for_direction, recirculation_weight,
-                                           rpm_to_omega, thrust_coefficients)
+from cyclo_ocp.propeller.inflow import _half_tube_speed, mass_flow_speed, recirculation_weight
+from cyclo_ocp.propeller.performance import phase_for_direction, rpm_to_omega, thrust_coefficients
+from cyclo_ocp.propeller.reference import evaluate, evaluate_many, load_rotor
 
 
 @pytest.fixture(scope="module")

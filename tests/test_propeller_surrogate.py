@@ -315,6 +315,34 @@ def test_cli_fit_to_out_dir(tmp_path):
 def test_reference_hash_covers_the_model_only():
     _reference()
     names = {p.name for p in cpmap.reference_source_files()}
-    assert {"reference.py", "aero.py", "kinematics.py", "rotors.yaml"} <= names
+    assert {"reference.py", "rotor.py", "inflow.py", "aero.py", "kinematics.py", "rotors.yaml"} <= names
     assert not names & {"surrogate.py", "fit.py", "map.py", "__main__.py", "curves.py",
                         "cp_map.npz", "cp_surrogate.json"}
+
+
+def test_reference_hash_ignores_docstrings_and_where_code_lives(tmp_path, monkeypatch):
+    """Rewording a docstring or moving a definition between reference files keeps the map
+    current; changing a number does not."""
+    import shutil
+
+    from cyclo_ocp.propeller import map as m
+
+    root = tmp_path / "cyclo_ocp"
+    shutil.copytree(m._PKG_ROOT, root, ignore=shutil.ignore_patterns("*.npz", "__pycache__"))
+    monkeypatch.setattr(m, "_PKG_ROOT", root)
+    monkeypatch.setattr(m, "_DATA_DIR", root / "data" / "propeller")
+    base, _ = m.reference_hash()
+    inflow = root / "propeller" / "inflow.py"
+    text = inflow.read_text()
+    inflow.write_text(text.replace('"""Momentum balance', '"""Reworded: momentum balance', 1) + "\n# a comment\n")
+    assert m.reference_hash()[0] == base
+    # move recirculation_weight from inflow.py into rotor.py
+    start = text.index("def recirculation_weight(")
+    end = text.index("\ndef ", start + 1)
+    inflow.write_text(text[:start] + text[end + 1:])
+    rotor = root / "propeller" / "rotor.py"
+    rotor.write_text(rotor.read_text() + "\n\n" + text[start:end] + "\n")
+    assert m.reference_hash()[0] == base
+    inflow.write_text(text.replace("_TINY = 1.0e-12", "_TINY = 1.0e-11"))
+    rotor.write_text((m._PKG_ROOT / "propeller" / "rotor.py").read_text())
+    assert m.reference_hash()[0] != base

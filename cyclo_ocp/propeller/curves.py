@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .reference import (Rotor, evaluate, evaluate_many, load_rotor, phase_for_direction,
-                        rpm_to_omega, thrust_coefficients)
+from .performance import phase_for_direction, rpm_to_omega, thrust_coefficients
+from .reference import Rotor, evaluate, evaluate_many, load_rotor
 
 WATER_RHO = 1025.0
 HULL_DRAG_CD = 0.0143          # seed Table 2 / Issac (2011)
@@ -246,7 +246,7 @@ def fig8_curves(out_dir, rpm=None) -> dict:
     ax.set_ylabel("force [N]")
     ax.set_title("Fig. 8 analogue: Table 1 rig, air, 3 m/s, phase 90 deg")
     ax.grid(True, alpha=0.3)
-    ax.legend()
+    ax.legend(loc="upper left", fontsize=8)
     _write(out_dir, "fig8", data, fig)
     plt.close(fig)
     return data
@@ -283,7 +283,8 @@ def fig9_curves(out_dir, rpm: float = 400.0) -> dict:
         ax.set_xlabel("phase [deg]")
         ax.grid(True, alpha=0.3)
     axes[0].set_ylabel("force [N]")
-    axes[0].legend(fontsize=8)
+    axes[1].set_ylabel("force [N]")
+    axes[1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     _write(out_dir, "fig9", data, fig)
     plt.close(fig)
     return data
@@ -350,7 +351,7 @@ def fig16_curves(out_dir) -> dict:
                           "curves": fast["curves"]}
     lam = np.asarray(data["lambda"])
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    fig, ax = plt.subplots(figsize=(8.5, 4.5))
     for k, (label, c) in enumerate(data["curves"].items()):
         style = "-" if k == 0 else ":"
         ax.plot(lam, np.array(c["K_T"], dtype=float), "C0" + style, label=f"K_T ({label}, {c['phase_deg']:.1f} deg)")
@@ -358,13 +359,14 @@ def fig16_curves(out_dir) -> dict:
         ax.plot(lam, np.array(c["eta"], dtype=float), "C2" + style, label=f"eta ({label})")
     ax.plot(lam, np.array(data["C_T_hull"], dtype=float), "k--", label="C_T hull (Eq. 16)")
     opt = data["optimum"]
-    ax.plot([opt["lambda_at_eta_max"]], [opt["eta_max"]], "C2o")
-    ax.plot([0.42], [0.66], "kx", label="paper optimum")
+    ax.plot([opt["lambda_at_eta_max"]], [opt["eta_max"]], "C2o", ms=7, label="model optimum")
+    ax.plot([0.42], [0.66], "kx", ms=9, mew=2, label="paper optimum (0.42, 0.66)")
     ax.set_xlabel("advance ratio lambda")
+    ax.set_ylabel("K_T, K_Q, efficiency eta (-)")
     ax.set_ylim(-0.05, 1.0)
     ax.set_title("Fig. 16 analogue: UUV CP (Table 5), water, 0.5 m/s")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)  # beside, never over the curves
     _write(out_dir, "fig16", data, fig)
     plt.close(fig)
     return data

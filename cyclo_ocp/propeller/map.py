@@ -154,6 +154,8 @@ def _semantic_text(path: Path) -> str:
     for node in tree.body:
         if isinstance(node, (ast.Import, ast.ImportFrom)):
             continue
+        if isinstance(node, ast.Assign) and any(getattr(t, "id", "") == "__all__" for t in node.targets):
+            continue  # the export list says where names live, not what they compute
         name = getattr(node, "name", None) or ast.dump(node)[:200]
         items.append((name, ast.dump(node, include_attributes=False)))
     return "\n".join(f"{n}\0{d}" for n, d in sorted(items))

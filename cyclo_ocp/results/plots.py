@@ -26,16 +26,20 @@ def _legend_outside(ax) -> None:
 def _min_span(ax, east, north, span: float) -> None:
     """Keep at least ``span`` metres visible on each plan-view axis, so that a track of
     a metre (a heave's surge advance) is seen at a readable scale around the hull."""
-    for data, setter in ((east, ax.set_xlim), (north, ax.set_ylim)):
-        lo, hi = float(np.min(data)), float(np.max(data))
-        if hi - lo < span:
-            mid = 0.5 * (lo + hi)
-            setter(mid - 0.6 * span, mid + 0.6 * span)
+    ranges = [(float(np.min(d)), float(np.max(d))) for d in (east, north)]
+    if max(hi - lo for lo, hi in ranges) >= span:
+        return
+    half = 0.6 * span
+    (e0, e1), (n0, n1) = ranges
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlim(0.5 * (e0 + e1) - half, 0.5 * (e0 + e1) + half)
+    ax.set_ylim(0.5 * (n0 + n1) - half, 0.5 * (n0 + n1) + half)
 
 
 def plot_trajectory(tr, model, out_dir: Path, title: str = "", extra_tracks=()) -> list[str]:
     """Write plan.png, depth.png, attitude.png, speeds.png, controls.png (and power.png)."""
     out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
     t, X = tr.t, tr.x
     files = []
 

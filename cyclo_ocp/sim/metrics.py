@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.spatial import ConvexHull
 
 from ..units import J_PER_WH
 from .integrate import Trajectory
@@ -124,6 +123,8 @@ def uturn(tr: Trajectory, heading_change_deg: float, length: float, beam: float)
     end = tr.t <= (t_u if t_u is not None else tr.t[-1]) + 1e-9
     X = tr.x[end]
     pts = hull_outline(X, length, beam)
+    from scipy.spatial import ConvexHull  # scipy.spatial is slow to import; only U-turns need it
+
     area = float(ConvexHull(pts).volume) if len(pts) >= 3 else 0.0
     psi0 = tr.x[0, 5]
     dx, dy = X[:, 0] - X[0, 0], X[:, 1] - X[0, 1]

@@ -12,7 +12,6 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
-from scipy.optimize import least_squares
 
 from .model import VehicleModel
 
@@ -34,6 +33,7 @@ def solve_trim(model: VehicleModel, speed: float, controls: list[str], u_base: n
     controls : channel names or problem keys to solve for; the others stay at ``u_base``
     u_base : SI controls for the channels not trimmed
     """
+    from scipy.optimize import least_squares  # slow to import; only trims need it
     idx = [model.channel_index(c) for c in controls]
     z = ca.SX.sym("z", len(idx) + 4)
     u = ca.SX(ca.DM(np.asarray(u_base, float)))
