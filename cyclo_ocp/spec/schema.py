@@ -189,6 +189,10 @@ class OCPSection(_Strict):
     guess: Literal["simulate", "linear"] = Field("simulate",
         description="initial guess: a forward simulation of the controls schedule, or constant state")
     guess_file: str | None = Field(None, description="solution.json of an earlier solve (warm start)")
+    starts: int = Field(1, ge=1, le=64,
+        description="multi-start: solve from this many seeded guesses (the problem's own, then perturbed CP phases "
+                    "and controls and a spread of final-time guesses) in parallel, verify each, keep the best "
+                    "verified optimum (summary.json gains a multistart block)")
     mesh: MeshSection = Field(default_factory=MeshSection, description="how the OCP is transcribed")
     verification: VerificationSection = Field(default_factory=VerificationSection,
         description="how the optimum is checked by forward re-simulation")
@@ -211,6 +215,71 @@ class OCPSection(_Strict):
         return v
 
 
+class LinearSection(_Strict):
+    """Trim, linearisation and LQR design, read by ``linearize`` (positions and heading from ``initial``)."""
+
+    condition: Literal["hover", "cruise", "descent", "turn"] = Field(
+        description="steady condition to trim: hover (at rest), cruise (level straight run), "
+                    "descent (steady sink), turn (level steady turn of turn_radius_m)")
+    speed_m_s: float = Field(0.0, ge=0, le=5, description="horizontal speed over the water (cruise, turn, descent)")
+    descent_rate_m_s: float = Field(0.0, ge=-3, le=3, description="steady depth rate, positive down (descent)")
+    turn_radius_m: float | None = Field(None, description="turn: radius of the steady turn, positive to starboard")
+    fixed_controls: dict[str, float] = Field(default_factory=dict,
+        description="per control key, a value held at the trim (edge units), e.g. screw_rpm: 0")
+    cp_bias_rpm: float = Field(0.0, ge=0, description="least rotor speed of every CP at the trim, so that the "
+                               "rotors keep control authority (their force goes as rpm squared)")
+    max_tilt_deg: float = Field(30.0, ge=0, lt=89, description="bound on |roll| and |pitch| at the trim")
+    trim_tol: float = Field(1e-8, gt=0, description="largest equation-of-motion residual accepted as a trim (SI)")
+    outputs: list[str] = Field(default_factory=lambda: ["x_m", "y_m", "depth_m", "roll_deg", "pitch_deg",
+                                                        "heading_deg"],
+        description="state keys measured by the sensors (rows of C)")
+    design_states: list[str] | None = Field(None, description="state keys the LQR regulates (default all 12; "
+                                            "only x_m, y_m, depth_m, heading_deg may be left out)")
+    max_state_deviation: dict[str, float] = Field(default_factory=dict,
+        description="Bryson's rule: per state key, the acceptable deviation (edge units); defaults 0.5 m, 10 deg, "
+                    "0.25 m/s, 5 deg/s")
+    max_control_deviation: dict[str, float] = Field(default_factory=dict,
+        description="Bryson's rule: per control key, the acceptable deviation (edge units); defaults 10 deg of "
+                    "plane, 60 rpm, 45 deg of CP phase")
+    integral_states: list[str] = Field(default_factory=list,
+        description="state keys given integral action (LQI), e.g. depth_m, heading_deg")
+    integral_time_s: float = Field(20.0, gt=0, description="Bryson's rule for the integrals: acceptable "
+                                   "integrated error = max deviation x this time")
+    sample_time_s: float = Field(0.5, gt=0, le=10, description="sample time of the discrete LQR (c2d + dlqr)")
+    offset_position_m: tuple[float, float, float] = Field((0.0, 0.0, 0.5),
+        description="recovery test: initial NED position offset from the trim (north, east, down)")
+    offset_euler_deg: tuple[float, float, float] = Field((0.0, 0.0, 10.0),
+        description="recovery test: initial roll, pitch, heading offset from the trim")
+    recovery_duration_s: float = Field(60.0, gt=0, le=3600, description="recovery test: length of the run")
+    recovery_tol_m: float = Field(0.05, gt=0, description="recovery test: position error accepted at the end")
+    recovery_tol_deg: float = Field(1.0, gt=0, description="recovery test: attitude error accepted at the end")
+
+    @field_validator("outputs", "integral_states", "design_states", "max_state_deviation")
+    @classmethod
+    def _state_keys(cls, v):
+        for k in v or []:
+            if k not in STATE_KEYS:
+                raise ValueError(f"unknown state '{k}' (known: {', '.join(STATE_KEYS)})")
+        return v
+
+    @field_validator("design_states")
+    @classmethod
+    def _droppable(cls, v):
+        dropped = set(STATE_KEYS) - set(v or STATE_KEYS)
+        bad = dropped - {"x_m", "y_m", "depth_m", "heading_deg"}
+        if bad:
+            raise ValueError(f"only positions and heading may be left out of the design, not {', '.join(sorted(bad))}")
+        return v
+
+    @field_validator("max_state_deviation", "max_control_deviation")
+    @classmethod
+    def _positive(cls, v):
+        for k, val in v.items():
+            if not val > 0:
+                raise ValueError(f"{k}: the deviation must be positive")
+        return v
+
+
 class Problem(_Strict):
     name: str = Field(min_length=1, description="name of the case (default output folder runs/<command>/<name>)")
     description: str = Field("", description="free text")
@@ -224,4 +293,5 @@ class Problem(_Strict):
         description="depth autopilot standing in for the vehicle's own controller")
     manoeuvre: Manoeuvre = Field(default_factory=Manoeuvre, description="which manoeuvre figures summaries report")
     ocp: OCPSection | None = Field(None, description="optimal-control section, read by `solve`")
+    linear: LinearSection | None = Field(None, description="trim, linearisation and LQR design, read by `linearize`")
     paper: dict | None = Field(None, description="the paper's published figures for this case (reported beside ours)")

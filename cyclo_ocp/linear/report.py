@@ -1,0 +1,83 @@
+"""What ``linearize`` writes: the summary sections, the matrices (npz and readable JSON)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..jsonable import write_json
+from ..names import STATES, state_key_dict
+from ..units import RPM
+from .linearize import STATE_SIGNALS, input_signals
+from .modal import eigenvalue_rows, mode_rows
+from .problem import Analysis, Recovery
+
+
+def edge_controls(model, u) -> dict:
+    return {c.key: float(u[j] / c.to_si) for j, c in enumerate(model.channels)}
+
+
+def trim_section(a: Analysis) -> dict:
+    """The trim: condition, state and controls in edge units, residual, power and the bias's cost."""
+    tr, c = a.trim, a.condition
+    out = {"success": tr.success, "residual": tr.residual, "message": tr.message,
+           "condition": {"speed_m_s": c.speed, "descent_rate_m_s": c.descent_rate,
+                         "turn_radius_m": c.turn_radius, "cp_bias_rpm": c.cp_bias / RPM},
+           "state": state_key_dict(tr.x), "controls": edge_controls(a.model, tr.u),
+           "power_W": dict(zip(a.model.power_names, map(float, tr.power_w))),
+           "total_power_W": tr.total_power_w}
+    if a.trim_unbiased is not None:
+        out["unbiased_total_power_W"] = a.trim_unbiased.total_power_w
+        out["unbiased_success"] = a.trim_unbiased.success
+        out["bias_power_cost_W"] = tr.total_power_w - a.trim_unbiased.total_power_w
+    return out
+
+
+def design_section(a: Analysis) -> dict:
+    """Modal, reachability and LQR figures (needs a successful trim)."""
+    cont, disc = a.continuous, a.discrete
+    return {
+        "finite_difference_error": a.fd_error,
+        "open_loop_eigenvalues": eigenvalue_rows(np.linalg.eigvals(np.asarray(a.sys.A))),
+        "modes": mode_rows(a.modes),
+        "controllability": a.controllability.to_dict(),
+        "controllability_by_group": a.reach_by_group,
+        "observability": {k: v for k, v in a.observability.to_dict().items() if k not in ("reach", "per_state")},
+        "lqr": {
+            "design_states": [STATES[k].column for k in cont.states],
+            "integral_states": [STATES[k].column for k in disc.integral],
+            "inputs": [a.model.channels[j].key for j in cont.inputs],
+            "continuous": {"closed_loop_eigenvalues": eigenvalue_rows(cont.poles), "stable": cont.stable},
+            "discrete": {"sample_time_s": disc.sample_time_s, "stable": disc.stable,
+                         "spectral_radius": float(np.max(np.abs(disc.poles))),
+                         "closed_loop_eigenvalues_z": [{"real": float(z.real), "imag": float(z.imag),
+                                                        "abs": float(abs(z))} for z in disc.poles]},
+        },
+        "closed_loop_eigenvalues": eigenvalue_rows(cont.poles),
+        "stable": bool(cont.stable and disc.stable),
+    }
+
+
+def recovery_section(runs: list[Recovery], offset_m, offset_deg) -> dict:
+    return {"offset_position_m": list(offset_m), "offset_euler_deg": list(offset_deg),
+            "runs": [{"controller": r.label, "status": r.trajectory.status, "message": r.trajectory.message,
+                      "recovered": r.recovered, **r.errors, "peak_undelivered_wrench": r.peak_undelivered,
+                      "energy_Wh": float(np.sum(r.trajectory.energy_j()) / 3600.0)} for r in runs],
+            "recovered": bool(runs) and all(r.recovered for r in runs)}
+
+
+def write_matrices(out: Path, a: Analysis) -> list[str]:
+    """matrices.npz and matrices.json: A, B, C, D, G, the gains and the trim, with signal names."""
+    sys = a.sys
+    names = {"states": STATE_SIGNALS, "inputs": input_signals(a.model), "outputs": list(sys.output_labels),
+             "wrench": ["X_N", "Y_N", "Z_N", "K_Nm", "M_Nm", "N_Nm"],
+             "K_continuous_states": a.continuous.state_names, "K_discrete_states": a.discrete.state_names,
+             "K_inputs": [input_signals(a.model)[j] for j in a.continuous.inputs]}
+    arrays = {"A": np.asarray(sys.A), "B": np.asarray(sys.B), "C": np.asarray(sys.C), "D": np.asarray(sys.D),
+              "G": a.G, "K_continuous": a.continuous.K, "K_discrete": a.discrete.K,
+              "x_trim": a.trim.x, "u_trim": a.trim.u}
+    np.savez(out / "matrices.npz", **arrays)
+    write_json(out / "matrices.json", {"signals": names, **{k: v for k, v in arrays.items()},
+                                       "sample_time_s": a.discrete.sample_time_s})
+    return ["matrices.npz", "matrices.json"]
