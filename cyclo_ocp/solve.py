@@ -56,9 +56,20 @@ def main(args) -> int:
 
     if problem.ocp is None:
         raise ProblemError(where, "ocp", "the problem has no 'ocp' section")
+    if args.starts is not None and not 1 <= args.starts <= 64:
+        raise ProblemError("--starts", "", "must be between 1 and 64")
     with OutputDir(args.out or cli.default_out("solve", problem.name), "solve") as out:
-        res = solve_problem(problem, where, args.quiet)
+        starts = args.starts or problem.ocp.starts
+        if starts > 1:  # multi-start: the best verified optimum of K seeded guesses, and their spread
+            from .study.multistart import solve_multistart
+
+            multi = solve_multistart(problem, starts, where, quiet=args.quiet)
+            res = multi.best
+        else:
+            res = solve_problem(problem, where, args.quiet)
         summary = solve_summary(problem, res, started, args.problem)
+        if starts > 1:
+            summary["multistart"] = multi.summary()
         res.solution.save(out.path("solution.json"))
         tr = res.trajectory
         if tr is not None and len(tr.t) > 1:
@@ -73,6 +84,10 @@ def main(args) -> int:
     print(f"{problem.name}: {res.status}; final time {cli.fmt(res.final_time_s, 's')}, "
           f"energy {cli.fmt(summary['energy_Wh'], 'Wh')}, {res.iterations} iterations, "
           f"{res.solve_time_s:.2f} s -> {out.target}")
+    if "multistart" in summary:
+        m, o = summary["multistart"], summary["multistart"]["objective"]
+        print(f"  multi-start: {m['verified']} of {m['starts']} verified; objective best {cli.fmt(o['best'])}, "
+              f"median {cli.fmt(o['median'])}, worst {cli.fmt(o['worst'])} (start {m['best_start']} kept)")
     if not res.ok:
         print(f"  {res.message}", file=sys.stderr)
     return cli.EXIT_OK if res.ok else cli.EXIT_FAILED
@@ -80,6 +95,8 @@ def main(args) -> int:
 
 def entry(argv=None) -> int:
     parser = cli.common_parser("cyclo_ocp.solve", "Solve a problem's optimal control section and verify it.")
+    parser.add_argument("--starts", type=int, default=None, metavar="K",
+                        help="multi-start from K seeded guesses in parallel (overrides ocp.starts)")
     return cli.run(main, parser, argv)
 
 

@@ -1,0 +1,102 @@
+"""Running many tasks: one after another, on a local process pool, or on a Dask cluster.
+
+:func:`run_tasks` calls ``fn(task)`` for every task and hands each result to
+``on_result(i, result)`` as soon as it arrives (in completion order), with a progress
+bar on stderr either way. ``fn`` must be a module-level function (it is pickled).
+
+- ``serial``: in this process;
+- ``pool``: a :class:`concurrent.futures.ProcessPoolExecutor` (``spawn`` start method,
+  so that no solver state is inherited), ``workers`` processes, default all cores;
+- ``dask``: a ``dask.distributed`` client, either given (e.g. on a ``LocalCluster``) or
+  connected to ``scheduler`` (``tcp://host:8786``); its workers need this package
+  installed (``pip install -e ".[study]"``).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from typing import Callable
+
+
+class Progress:
+    """A one-line progress bar (redrawn on a terminal, one line per step otherwise)."""
+
+    def __init__(self, total: int, label: str = "", stream=None, enabled: bool = True, width: int = 30):
+        self.total, self.label, self.width, self.enabled = total, label, width, enabled
+        self.stream = stream or sys.stderr
+        self.done = self.cached = self.failed = 0
+        self.started = time.perf_counter()
+        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
+
+    def step(self, cached: bool = False, failed: bool = False, note: str = "") -> None:
+        self.done += 1
+        self.cached += bool(cached)
+        self.failed += bool(failed)
+        if not self.enabled:
+            return
+        frac = self.done / max(self.total, 1)
+        bar = "#" * int(round(frac * self.width))
+        text = (f"{self.label}[{bar:<{self.width}}] {self.done}/{self.total} ({self.cached} cached, "
+                f"{self.failed} failed) {time.perf_counter() - self.started:.0f} s")
+        if self.tty:
+            self.stream.write("\r" + text + ("\n" if self.done == self.total else ""))
+        else:
+            self.stream.write(text + (f"  {note}" if note else "") + "\n")
+        self.stream.flush()
+
+
+def default_workers() -> int:
+    return max(1, os.cpu_count() or 1)
+
+
+def run_tasks(tasks: list, fn: Callable, backend: str = "pool", workers: int | None = None,
+              scheduler: str | None = None, client=None, on_result: Callable | None = None) -> list:
+    """Run ``fn`` on every task; results in task order (``on_result`` sees them as they finish)."""
+    results = [None] * len(tasks)
+
+    def got(i, r):
+        results[i] = r
+        if on_result is not None:
+            on_result(i, r)
+
+    if not tasks:
+        return results
+    if backend == "serial":
+        for i, t in enumerate(tasks):
+            got(i, fn(t))
+    elif backend == "pool":
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        n = min(len(tasks), workers or default_workers())
+        with ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn")) as pool:
+            futures = {pool.submit(fn, t): i for i, t in enumerate(tasks)}
+            for fut in as_completed(futures):
+                got(futures[fut], fut.result())
+    elif backend == "dask":
+        from dask.distributed import Client, as_completed
+
+        own = client is None
+        if own:
+            client = Client(scheduler)
+        try:
+            futures = [client.submit(fn, t, pure=False) for t in tasks]
+            index = {f.key: i for i, f in enumerate(futures)}
+            for fut in as_completed(futures):
+                got(index[fut.key], fut.result())
+        finally:
+            if own:
+                client.close()
+    else:
+        raise ValueError(f"unknown backend {backend!r} (serial, pool, dask)")
+    return results
+
+
+def dask_available() -> bool:
+    try:
+        import dask.distributed  # noqa: F401
+    except ImportError:
+        return False
+    return True
