@@ -216,12 +216,12 @@ def bind(fn, kind: str, sizes: dict, what: str, name: str, legacy: Sequence[str]
         else:
             out = fn(*[syms[a] for a in how["positional"]], **{a: syms[a] for a in how["keyword"]})
     except Exception as exc:  # the user's own error: re-raised as itself, with where it happened
-        exc.add_note(f"raised by {what} {describe(fn)} when called with CasADi SX symbols "
+        exc.add_note(f"raised in the {what}: {describe(fn)}, called with CasADi SX symbols "
                      f"({', '.join(f'{a}: ({sizes[a]},)' for a in names)})")
         raise
     col = _as_column(out, what, fn)
     if n_out is not None and col.numel() != n_out:
-        desc = f"{out_desc} = {n_out}" if out_desc else str(n_out)
+        desc = f"{out_desc} = {n_out}" if out_desc and out_desc != str(n_out) else str(n_out)
         raise ValueError(f"{what}: {describe(fn)} returned {col.numel()} value(s); expected shape ({desc},)")
     return ca.Function(name, [syms[a] for a in ARGS[kind]], [col], list(ARGS[kind]), ["out"])
 

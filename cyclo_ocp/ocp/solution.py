@@ -41,12 +41,12 @@ class TrajectoryGuess:
     p: object = None
 
     @classmethod
-    def linear(cls, x0, xf, tf: float, u=None, n: int = 2) -> "TrajectoryGuess":
-        """Straight line from ``x0`` to ``xf`` over ``tf`` seconds (constant ``u``)."""
+    def linear(cls, x0, xf, tf: float, u=None, n: int = 2, p=None) -> "TrajectoryGuess":
+        """Straight line from ``x0`` to ``xf`` over ``tf`` seconds (constant ``u``, parameters ``p``)."""
         x0, xf = np.asarray(x0, float), np.asarray(xf, float)
         s = np.linspace(0.0, 1.0, n)[:, None]
         uu = None if u is None else np.tile(np.asarray(u, float).ravel(), (n, 1))
-        return cls(s[:, 0] * tf, x0 + s * (xf - x0), uu, tf)
+        return cls(s[:, 0] * tf, x0 + s * (xf - x0), uu, tf, p)
 
 
 def interp_columns(t_query, t_samples, values) -> np.ndarray:
