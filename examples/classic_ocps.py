@@ -185,11 +185,20 @@ def main(argv=None) -> int:
         cases = [("brachistochrone, constant", brachistochrone, [5, 10, 20, 40], dict(controls="constant")),
                  ("brachistochrone, continuous", brachistochrone, [2, 4, 8], dict(controls="continuous")),
                  ("Bryson-Denham, constant", bryson_denham, [9, 18, 36, 72], dict(controls="constant")),
-                 ("Goddard, constant", goddard, [50, 100, 200], dict(controls="constant")),
-                 ("Goddard, continuous", goddard, [50, 100, 200], dict(controls="continuous"))]
+                 ("Bryson-Denham, continuous", bryson_denham, [3, 6, 9, 18], dict(controls="continuous")),
+                 ("speed-limited DI, constant", double_integrator_speed_limit, [6, 12, 24, 48],
+                  dict(controls="constant")),
+                 ("speed-limited DI, continuous", double_integrator_speed_limit, [6, 12, 24, 48],
+                  dict(controls="continuous"))]
         for name, fn, sizes, kw in cases:
             for n, err, order in convergence(fn, sizes, **kw):
                 print(f"  {name:30s} N = {n:4d}  |error| = {err:.3e}  order {order:5.2f}")
+        print("\nGoddard final altitude (published 1.01283 to 6 digits) by mesh and IPOPT tolerance:")
+        for controls in ("constant", "continuous"):
+            for tol in (1e-8, 1e-10):
+                vals = [goddard(intervals=n, controls=controls, tol=tol) for n in (50, 100, 200)]
+                print(f"  {controls:10s} tol {tol:g}: " + ", ".join(
+                    f"N = {r.solution.n_intervals}: {r.value:.7f} ({r.solution.status})" for r in vals))
     return 0
 
 

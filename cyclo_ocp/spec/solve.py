@@ -12,11 +12,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..ocp.refine import solve_with_refinement
+from ..ocp.refine import simulate_solution, solve_with_refinement
 from ..ocp.solution import Solution, TrajectoryGuess
 from ..ocp.transcription import DirectCollocation
 from ..results.summary import status_of_solve
-from ..sim.integrate import Trajectory, simulate, simulate_cvodes
+from ..sim.integrate import Trajectory, _finish, simulate, simulate_cvodes
 from .errors import ProblemError
 from .prepare import Prepared, energy_estimate_j, prepare
 from .schema import Problem
@@ -138,18 +138,31 @@ def augment_guess(guess, amap):
     return TrajectoryGuess(t, np.hstack([x, ua]), np.hstack([u[:, amap.free], rates]), guess.tf)
 
 
-def verify(sol: Solution, prep: Prepared, problem: Problem, amap=None) -> tuple[dict, Trajectory]:
+def verify(sol: Solution, prep: Prepared, problem: Problem, amap=None, ocp=None) -> tuple[dict, Trajectory]:
     """Re-simulate the optimal controls with CVODES and compare with the collocation.
 
     Piecewise-constant controls are held over each interval; rate-limited controls are
-    actuator states, linear within an interval, so they are ramped between samples.
+    actuator states, linear within an interval, so they are ramped between samples (mesh
+    points included: exact). Continuous control polynomials (with ``ocp``, the problem
+    that produced ``sol``) are integrated as the polynomials themselves, so the plant gets
+    exactly the optimal controls.
     """
     spec = problem.ocp
     ctrl = lambda t: vehicle_controls(sol, amap, t).T  # noqa: E731
     n = max(200, 8 * sol.n_intervals)
     held = sol.controls == "constant" and amap is None
-    tr = simulate_cvodes(prep.model, prep.x0, ctrl, sol.tf, sol.tf / n, problem.environment.current_m_s,
-                         "constant" if held else "linear", 1e-10, 1e-12, breakpoints=sol.t_mesh)
+    if sol.controls == "continuous" and amap is None and ocp is not None:
+        try:
+            rs = simulate_solution(sol, ocp, points_per_interval=-(-n // sol.n_intervals), x0=prep.x0)
+            bad = "" if np.all(np.isfinite(rs.x)) else "state diverged"
+            tr = _finish(prep.model, rs.t, rs.x, rs.u, problem.environment.current_m_s, "failed" if bad else "done",
+                         bad, {"integrator": "cvodes", "controls": "polynomial"})
+        except RuntimeError as exc:
+            tr = _finish(prep.model, np.zeros(1), prep.x0[None, :], ctrl(np.zeros(1)).T,
+                         problem.environment.current_m_s, "failed", f"CVODES failed: {str(exc).splitlines()[0][:120]}")
+    else:
+        tr = simulate_cvodes(prep.model, prep.x0, ctrl, sol.tf, sol.tf / n, problem.environment.current_m_s,
+                             "constant" if held else "linear", 1e-10, 1e-12, breakpoints=sol.t_mesh)
     ver = spec.verification
     if not tr.ok:
         return {"passed": False, "message": tr.message, "max_position_error_m": None,
@@ -200,7 +213,7 @@ def solve_problem(problem: Problem, where: str = "", quiet: bool = True) -> Solv
     trajectories = {}
 
     def accept(sol):
-        ver, tr = verify(sol, prep, problem, amap)
+        ver, tr = verify(sol, prep, problem, amap, ocp)
         trajectories["last"] = tr
         return ver
 
