@@ -11,13 +11,10 @@ from __future__ import annotations
 import sys
 import time
 
-import numpy as np
-
 from . import cli
 from .jsonable import write_json
-from .linear import plots, report
-from .linear.lqr import closed_loop_system
-from .linear.problem import analyse, fly_recoveries
+from .linear import report
+from .linear.problem import analyse
 from .results import OutputDir, base_summary
 from .spec.loading import load_problem
 
@@ -33,22 +30,13 @@ def main(args) -> int:
             message = (f"no setting holds the {problem.linear.condition}: residual {a.trim.residual:.3g} "
                        f"> {problem.linear.trim_tol:g} ({a.trim.message})")
         else:
-            sections.update(report.design_section(a))
-            runs = fly_recoveries(problem, a)
-            sections["recovery"] = report.recovery_section(runs, problem.linear.offset_position_m,
-                                                           problem.linear.offset_euler_deg)
+            sections.update(report.analysis_section(a))
             sections["files"] = report.write_matrices(out.tmp, a)
-            cl = closed_loop_system(np.asarray(a.sys.A), np.asarray(a.sys.B), a.continuous)
-            sections["plots"] = [
-                plots.plot_poles(np.linalg.eigvals(np.asarray(a.sys.A)), a.continuous.poles, a.discrete.poles,
-                                 a.discrete.sample_time_s, out.tmp),
-                plots.plot_steps(cl, a.continuous.states, out.tmp),
-                plots.plot_frequency(cl, a.continuous.states, out.tmp),
-                plots.plot_recovery(runs, a.model, a.trim.x, out.tmp)]
-            ok = sections["stable"] and sections["recovery"]["recovered"]
-            status = "done" if ok else "failed"
-            message = "" if ok else ("closed loop unstable" if not sections["stable"]
-                                     else "the nonlinear closed loop did not recover")
+            if a.design_error:
+                status, message = "failed", a.design_error
+            else:
+                status, message = report.design_outputs(problem, a, sections, out.tmp)
+        sections.setdefault("stable", None)
         summary = base_summary("linearize", args.problem, status, started, message)
         summary.update(sections)
         summary["wall_time_s"] = time.perf_counter() - started
@@ -70,6 +58,7 @@ def result_line(name: str, summary: dict, target, quiet: bool) -> str:
         parts.append(f"bias costs {tr['bias_power_cost_W']:.3g} W")
     if "controllability" in summary:
         parts.append(f"controllability rank {summary['controllability']['rank']}/12")
+    if "recovery" in summary:
         parts.append("closed loop stable" if summary["stable"] else "closed loop UNSTABLE")
         parts += [f"{r['controller']}: {'recovered' if r['recovered'] else 'NOT recovered'}"
                   for r in summary["recovery"]["runs"]]

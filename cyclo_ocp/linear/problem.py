@@ -80,7 +80,11 @@ def trim_condition(problem: Problem, model: VehicleModel, where: str) -> TrimCon
     issues = []
     fixed = {}
     for key, val in lin.fixed_controls.items():
-        j = _check_channel(model, key, where, f"linear.fixed_controls.{key}")
+        try:
+            j = _check_channel(model, key, where, f"linear.fixed_controls.{key}")
+        except ProblemError as exc:
+            issues += exc.issues
+            continue
         c = model.channels[j]
         si = val * c.to_si
         if not c.lower - 1e-12 <= si <= c.upper + 1e-12:
@@ -153,6 +157,7 @@ class Analysis:
     discrete: LQRDesign | None = None
     state_dev: np.ndarray | None = None
     input_dev: np.ndarray | None = None
+    design_error: str = ""
 
 
 def solve_problem_trim(problem: Problem, where: str = "") -> tuple[VehicleModel, TrimCondition, TrimPoint,
@@ -167,8 +172,12 @@ def solve_problem_trim(problem: Problem, where: str = "") -> tuple[VehicleModel,
     trim = solve_trim(model, cond, guess, cur, problem.linear.trim_tol)
     unbiased = None
     if cond.cp_bias > 0:
-        unbiased = solve_trim(model, TrimCondition(**{**cond.__dict__, "cp_bias": 0.0}), guess, cur,
-                              problem.linear.trim_tol)
+        # the trim NLP is not convex: the unbiased optimum is sought from the problem's guess and
+        # from the biased trim (which is feasible for it), and the lower power kept
+        free = TrimCondition(**{**cond.__dict__, "cp_bias": 0.0})
+        starts = [solve_trim(model, free, u0, cur, problem.linear.trim_tol) for u0 in (guess, trim.u)]
+        ok = [t for t in starts if t.success] or starts
+        unbiased = min(ok, key=lambda t: t.total_power_w)
     return model, cond, trim, unbiased
 
 
@@ -206,9 +215,17 @@ def analyse(problem: Problem, where: str = "") -> Analysis:
     if missing:
         raise ProblemError(where, "linear.integral_states", f"not among the design states: {', '.join(missing)}")
     inputs = design_inputs(model, cond, res.G)
-    res.continuous = design_lqr(A, B, states, [], inputs, res.state_dev, res.input_dev, lin.integral_time_s)
-    res.discrete = design_lqr(A, B, states, integral, inputs, res.state_dev, res.input_dev, lin.integral_time_s,
-                              lin.sample_time_s)
+    if not inputs:
+        res.design_error = "no actuator has any effect at this trim"
+        return res
+    try:
+        res.continuous = design_lqr(A, B, states, [], inputs, res.state_dev, res.input_dev, lin.integral_time_s)
+        res.discrete = design_lqr(A, B, states, integral, inputs, res.state_dev, res.input_dev,
+                                  lin.integral_time_s, lin.sample_time_s)
+    except (ValueError, np.linalg.LinAlgError) as exc:
+        # python-control reports a Riccati equation without a stabilising solution this way
+        res.continuous = res.discrete = None
+        res.design_error = f"LQR design failed (uncontrollable unstable or marginal modes?): {exc}"
     return res
 
 
@@ -228,6 +245,8 @@ def controller_from_problem(problem: Problem, where: str = "", discrete: bool = 
     a = analyse(problem, where)
     if not a.trim.success:
         raise RuntimeError(f"no trim: residual {a.trim.residual:.3g} ({a.trim.message})")
+    if a.design_error:
+        raise RuntimeError(a.design_error)
     lin = problem.linear
     return make_controller(a, a.discrete if discrete else a.continuous, lin.sample_time_s, lin.integral_time_s)
 

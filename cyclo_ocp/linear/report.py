@@ -10,8 +10,10 @@ from ..jsonable import write_json
 from ..names import STATES, state_key_dict
 from ..units import RPM
 from .linearize import STATE_SIGNALS, input_signals
+from . import plots
+from .lqr import closed_loop_system
 from .modal import eigenvalue_rows, mode_rows
-from .problem import Analysis, Recovery
+from .problem import Analysis, Recovery, fly_recoveries
 
 
 def edge_controls(model, u) -> dict:
@@ -34,9 +36,8 @@ def trim_section(a: Analysis) -> dict:
     return out
 
 
-def design_section(a: Analysis) -> dict:
-    """Modal, reachability and LQR figures (needs a successful trim)."""
-    cont, disc = a.continuous, a.discrete
+def analysis_section(a: Analysis) -> dict:
+    """Linearisation check, modes and reachability (needs a successful trim)."""
     return {
         "finite_difference_error": a.fd_error,
         "open_loop_eigenvalues": eigenvalue_rows(np.linalg.eigvals(np.asarray(a.sys.A))),
@@ -44,6 +45,13 @@ def design_section(a: Analysis) -> dict:
         "controllability": a.controllability.to_dict(),
         "controllability_by_group": a.reach_by_group,
         "observability": {k: v for k, v in a.observability.to_dict().items() if k not in ("reach", "per_state")},
+    }
+
+
+def design_section(a: Analysis) -> dict:
+    """LQR figures (needs a design)."""
+    cont, disc = a.continuous, a.discrete
+    return {
         "lqr": {
             "design_states": [STATES[k].column for k in cont.states],
             "integral_states": [STATES[k].column for k in disc.integral],
@@ -72,12 +80,36 @@ def write_matrices(out: Path, a: Analysis) -> list[str]:
     sys = a.sys
     names = {"states": STATE_SIGNALS, "inputs": input_signals(a.model), "outputs": list(sys.output_labels),
              "wrench": ["X_N", "Y_N", "Z_N", "K_Nm", "M_Nm", "N_Nm"],
-             "K_continuous_states": a.continuous.state_names, "K_discrete_states": a.discrete.state_names,
-             "K_inputs": [input_signals(a.model)[j] for j in a.continuous.inputs]}
+             }
     arrays = {"A": np.asarray(sys.A), "B": np.asarray(sys.B), "C": np.asarray(sys.C), "D": np.asarray(sys.D),
-              "G": a.G, "K_continuous": a.continuous.K, "K_discrete": a.discrete.K,
-              "x_trim": a.trim.x, "u_trim": a.trim.u}
+              "G": a.G, "x_trim": a.trim.x, "u_trim": a.trim.u}
+    if a.continuous is not None:
+        names.update({"K_continuous_states": a.continuous.state_names, "K_discrete_states": a.discrete.state_names,
+                      "K_inputs": [input_signals(a.model)[j] for j in a.continuous.inputs]})
+        arrays.update({"K_continuous": a.continuous.K, "K_discrete": a.discrete.K})
+    arrays = {k: v for k, v in arrays.items() if v is not None}
     np.savez(out / "matrices.npz", **arrays)
-    write_json(out / "matrices.json", {"signals": names, **{k: v for k, v in arrays.items()},
-                                       "sample_time_s": a.discrete.sample_time_s})
+    write_json(out / "matrices.json", {"signals": names, **arrays,
+                                       "sample_time_s": a.discrete.sample_time_s if a.discrete else None})
     return ["matrices.npz", "matrices.json"]
+
+
+def design_outputs(problem, a, sections: dict, folder) -> tuple[str, str]:
+    """LQR figures, the nonlinear recoveries and the plots; the run's status and message."""
+    sections.update(design_section(a))
+    runs = fly_recoveries(problem, a)
+    sections["recovery"] = recovery_section(runs, problem.linear.offset_position_m,
+                                                   problem.linear.offset_euler_deg)
+    A, B = np.asarray(a.sys.A), np.asarray(a.sys.B)
+    cl = closed_loop_system(A, B, a.continuous)
+    sections["plots"] = [
+        plots.plot_poles(np.linalg.eigvals(A), a.continuous.poles, a.discrete.poles, a.discrete.sample_time_s,
+                         folder),
+        plots.plot_steps(cl, a.continuous.states, folder),
+        plots.plot_frequency(cl, a.continuous.states, folder),
+        plots.plot_recovery(runs, a.model, a.trim.x, folder)]
+    if not sections["stable"]:
+        return "failed", "closed loop unstable"
+    if not sections["recovery"]["recovered"]:
+        return "failed", "the nonlinear closed loop did not recover"
+    return "done", ""
