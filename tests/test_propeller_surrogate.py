@@ -305,7 +305,7 @@ def test_cli_fit_to_out_dir(tmp_path):
         assert key in summ
     assert summ["command"] == "fit"
     # exit 0 iff the fit meets its bounds (accuracy itself is tested above)
-    assert r.returncode == (0 if summ["status"] == "ok" else 1), r.stderr
+    assert r.returncode == (0 if summ["status"] == "done" else 1), r.stderr
     assert len((r.stdout + r.stderr).strip().splitlines()) == 1
     new = json.loads((tmp_path / "cp_surrogate.json").read_text())
     old = json.loads(default_surrogate_path().read_text())

@@ -25,7 +25,7 @@ COMMANDS = ("map", "fit", "curves")
 
 
 class _BadInput(Exception):
-    pass
+    """Bad arguments of this command (exit 2); problem-file errors are ``ProblemError`` elsewhere."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -56,15 +56,23 @@ def _version() -> str:
 
 
 def _out_dir(arg: str | None, default: str) -> Path:
+    """The output folder: absent, empty or an earlier output of this toolkit (never a user's)."""
+    from ..results.output_dir import OutputDirError, check_target
+
     d = Path(arg if arg is not None else default)
-    if d.exists() and not d.is_dir():
-        raise _BadInput(f"--out {d}: exists and is not a directory")
+    try:
+        check_target(d)
+    except OutputDirError as exc:
+        raise _BadInput(exc.line()) from None
     return d
 
 
 def _write_summary(out: Path, summary: dict) -> None:
     from ..jsonable import write_json
+    from ..results.output_dir import MARKER
+
     out.mkdir(parents=True, exist_ok=True)
+    (out / MARKER).write_text(f"written by cyclo_ocp.propeller {summary.get('command', '')}\n")
     write_json(out / "summary.json", summary, indent=1)
 
 
@@ -176,7 +184,7 @@ def main(argv=None) -> int:
         cmd = {"map": _cmd_map, "fit": _cmd_fit, "curves": _cmd_curves}[args.command]
         try:
             rc, info, line = cmd(args, log)
-            status = "ok" if rc == 0 else "failed"
+            status = "done" if rc == 0 else "failed"
         except _BadInput:
             raise
         except Exception as exc:
