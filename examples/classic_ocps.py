@@ -31,6 +31,12 @@ from scipy.optimize import brentq
 from cyclo_ocp.ocp import OCP, Constraint, DirectCollocation, Objective, TrajectoryGuess, simulate_solution
 
 
+# IPOPT relaxes every bound by bound_relax_factor (default 1e-8, relative): where bounds
+# are active the optimum then beats the exact one by ~1e-8. The documented settings turn
+# that off so that the bounds hold exactly (docs/ocp_library.md, "tolerances").
+EXACT_BOUNDS = {"bound_relax_factor": 0.0}
+
+
 @dataclass
 class Result:
     """One classic problem solved: its optimum and the reference value."""
@@ -63,10 +69,11 @@ def bryson_denham(intervals: int = 9, controls: str = "continuous", tol: float =
               objective=Objective.min_integral(lambda u: 0.5 * u[0] ** 2),
               x_ub=[BRYSON_L, np.inf], state_names=["x", "v"], control_names=["u"])
     ocp.fix_initial_state([0.0, 1.0]).add_terminal_state([0, 1], [0.0, -1.0])
-    method = DirectCollocation(intervals=intervals, scheme="radau", degree=3, controls=controls, tol=tol)
+    method = DirectCollocation(intervals=intervals, scheme="radau", degree=3, controls=controls, tol=tol,
+                               ipopt_options=EXACT_BOUNDS)
     sol = method.solve(ocp)
     return Result("Bryson-Denham (l = 1/9)", sol.objective, 4.0 / (9.0 * BRYSON_L), "exact",
-                  f"radau 3, N = {intervals}, {controls} controls, tol {tol:g}", sol, ocp)
+                  f"radau 3, N = {intervals}, {controls} controls, tol {tol:g}, exact bounds", sol, ocp)
 
 
 # --------------------------------------------------------------------------- brachistochrone
@@ -92,9 +99,10 @@ def brachistochrone(intervals: int = 10, controls: str = "continuous", tol: floa
     ocp.fix_initial_state([0.0, 0.0, 0.0])
     ocp.add_boundary(Constraint(lambda xf: xf[:2], [BRACH_XF, BRACH_YF], [BRACH_XF, BRACH_YF], "end_point"))
     guess = TrajectoryGuess.linear([0, 0, 0], [BRACH_XF, BRACH_YF, 5.0], 1.0, u=[1.0])
-    sol = DirectCollocation(intervals=intervals, scheme="radau", degree=3, controls=controls, tol=tol).solve(ocp, guess)
+    sol = DirectCollocation(intervals=intervals, scheme="radau", degree=3, controls=controls, tol=tol,
+                            ipopt_options=EXACT_BOUNDS).solve(ocp, guess)
     return Result("brachistochrone to (2, 1) m", sol.tf, brachistochrone_exact(), "exact",
-                  f"radau 3, N = {intervals}, {controls} controls, tol {tol:g}", sol, ocp)
+                  f"radau 3, N = {intervals}, {controls} controls, tol {tol:g}, exact bounds", sol, ocp)
 
 
 # --------------------------------------------------------------------------- double integrator
@@ -112,9 +120,10 @@ def double_integrator_speed_limit(intervals: int = 10, controls: str = "constant
               u_lb=-1.0, u_ub=1.0, x_lb=[-np.inf, -DI_VMAX], x_ub=[np.inf, DI_VMAX],
               state_names=["x", "v"], control_names=["a"])
     ocp.fix_initial_state([0.0, 0.0]).add_terminal_state([0, 1], [DI_D, 0.0])
-    sol = DirectCollocation(intervals=intervals, scheme="radau", degree=3, controls=controls, tol=tol).solve(ocp)
+    sol = DirectCollocation(intervals=intervals, scheme="radau", degree=3, controls=controls, tol=tol,
+                            ipopt_options=EXACT_BOUNDS).solve(ocp)
     return Result("min-time double integrator, |v| <= 0.5", sol.tf, DI_D / DI_VMAX + DI_VMAX, "exact",
-                  f"radau 3, N = {intervals}, {controls} controls, tol {tol:g}", sol, ocp)
+                  f"radau 3, N = {intervals}, {controls} controls, tol {tol:g}, exact bounds", sol, ocp)
 
 
 # --------------------------------------------------------------------------- Goddard rocket
@@ -149,10 +158,10 @@ def goddard(intervals: int = 100, controls: str = "continuous", tol: float = 1e-
                                                                       1 - 0.4 * np.linspace(0, 1, 11)]),
                             1.75 * np.ones((11, 1)), 0.2)
     method = DirectCollocation(intervals=intervals, scheme="radau", degree=3, controls=controls, tol=tol,
-                               max_iter=1000)
+                               max_iter=1000, ipopt_options=EXACT_BOUNDS)
     sol = method.solve(ocp, guess)
     return Result("Goddard rocket (COPS)", sol.objective, GODDARD_PUBLISHED, "published",
-                  f"radau 3, N = {intervals}, {controls} controls, tol {tol:g}", sol, ocp)
+                  f"radau 3, N = {intervals}, {controls} controls, tol {tol:g}, exact bounds", sol, ocp)
 
 
 # --------------------------------------------------------------------------- convergence orders
