@@ -76,3 +76,13 @@ def figure_text(key: str, value) -> str:
         if key.endswith(suffix):
             return f"{key[: -len(suffix)]} {fmt(value, unit)}"
     return f"{key} {fmt(value)}"
+
+
+def warn_envelope(prog: str, report: dict | None) -> None:
+    """One stderr line when a run took the CP surrogate outside its fitted envelope."""
+    if report and report["exceeded"]:
+        w, env = report["worst"], report["envelope"]
+        print(f"{prog}: warning: the CP surrogate left its fitted envelope (|rpm| <= {env['rpm_max']:g}, "
+              f"inflow <= {env['inflow_max_m_s']:g} m/s): {w['cp']} at {w['rpm']:.0f} rpm and "
+              f"{w['inflow_m_s']:.2f} m/s inflow at t = {w['t_s']:.1f} s; forces there are extrapolated",
+              file=sys.stderr)

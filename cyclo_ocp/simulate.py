@@ -23,6 +23,7 @@ def main(args) -> int:
     started = time.perf_counter()
     problem = load_problem(args.problem, args.sets)
     # the models (CasADi, SciPy) load only once the problem file has passed its checks
+    from .sim.envelope import envelope_report
     from .sim.metrics import energy_summary
     from .spec.prepare import edge_controls, simulate_problem
 
@@ -43,6 +44,9 @@ def main(args) -> int:
             "paper": problem.paper,
         })
         summary.update(energy_summary(tr))
+        envelope = envelope_report(prep.model, tr, problem.environment.current_m_s)
+        summary["surrogate_envelope_exceeded"] = bool(envelope and envelope["exceeded"])
+        summary["surrogate_envelope"] = envelope
         write_trajectory_csv(out.path("trajectory.csv"), tr, prep.model)
         if len(tr.t) > 1:
             from .results.plots import plot_trajectory  # matplotlib only when there is a plot
@@ -54,6 +58,7 @@ def main(args) -> int:
     print(line.splitlines()[0] if args.quiet else line)
     if not tr.ok:
         print(f"  {tr.message}", file=sys.stderr)
+    cli.warn_envelope("cyclo_ocp.simulate", envelope)
     return cli.EXIT_OK if tr.ok else cli.EXIT_FAILED
 
 

@@ -144,3 +144,35 @@ def test_calibration_rederives_the_shipped_plane_effectiveness():
 
     shipped = load_vehicle_config("explorer_sp").fin_defaults.deflection_effectiveness.value
     assert fit_deflection_effectiveness() == pytest.approx(shipped, abs=0.005)
+
+
+# ------------------------------------------------------------------ surrogate envelope
+def test_hub_inflow_includes_rotation_and_current():
+    from cyclo_ocp.sim.envelope import hub_inflow
+
+    x = np.zeros((1, 12))
+    x[0, 6], x[0, 11] = 1.0, 0.5           # surge 1 m/s, yaw rate 0.5 rad/s
+    # Omega x r with r = (1, 0.56, 0): (-0.5 * 0.56, 0.5 * 1, 0); the rotor plane is body x-z
+    assert hub_inflow(x, (1.0, 0.56, 0.0))[0] == pytest.approx(1.0 - 0.28)
+    x = np.zeros((1, 12))
+    # a 0.3 m/s current from the south (flowing north) seen by a vehicle at rest heading north
+    assert hub_inflow(x, (1.0, 0.56, 0.0), current=(0.3, 0.0, 0.0))[0] == pytest.approx(0.3)
+
+
+def test_envelope_flag_set_by_a_run_that_leaves_it():
+    from cyclo_ocp.sim.envelope import envelope_report
+    from cyclo_ocp.units import RPM
+
+    model = get_model("explorer_cp")
+    t = np.linspace(0, 10, 11)
+    x = np.zeros((11, 12))
+    u = np.zeros((11, model.nu))
+    u[:, model.channel_index("cp2_rpm")] = 196 * RPM
+    for speed, expected in ((0.5, False), (1.85, True)):
+        x[:, 6] = speed
+        tr = Trajectory(t, x, u, np.zeros((11, 0)), [])
+        rep = envelope_report(model, tr)
+        assert rep["exceeded"] is expected
+        assert rep["max_inflow_m_s"] == pytest.approx(speed)
+    assert rep["worst"]["inflow_m_s"] == pytest.approx(1.85) and rep["worst"]["excess"] > 1.0
+    assert envelope_report(get_model("explorer_sp"), tr) is None
