@@ -14,7 +14,7 @@ from pathlib import Path
 from . import cli
 from .jsonable import write_json
 from .results import OutputDir, base_summary
-from .validation import evaluate_rows, fig16_rows, markdown_table, registered_rows
+from .validation import evaluate_rows, fig16_rows, markdown_table, registered_rows, rotor_rows
 
 
 def main(args) -> int:
@@ -24,6 +24,8 @@ def main(args) -> int:
         rows = evaluate_rows(registered_rows(), log)
         log("Fig. 16 curves of the reference model")
         rows += fig16_rows(out.tmp)
+        log("Benedict's hover rotors in the reference model")
+        rows += rotor_rows()
         write_json(out.path("reproduction.json"), {"rows": rows})
         out.path("reproduction.md").write_text(markdown_table(rows))
         failed = [r for r in rows if r["status"] != "done" or r["model"] is None]

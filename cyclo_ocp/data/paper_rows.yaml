@@ -66,6 +66,12 @@ fin_rows:
   quantity: time
   paper: 95.0
   figure: time_s
+- case: Section 4.4 U-turn, fins, 0.1 m/s, 30 deg rudder, at the quoted r = 1 deg/s (180 deg / 1 deg/s)
+  problem: uturn_sp_replay
+  quantity: time
+  paper: 180.0
+  figure: time_s
+  basis: prediction (the paper quotes both 95 s and 1 deg/s; they disagree)
 - case: Section 4.5 descent, fins, 1.5 m/s
   problem: descent_sp_replay
   quantity: time
@@ -177,3 +183,20 @@ fig16_optimum:
   case: Fig. 16 UUV rotor optimum (reference model)
   efficiency: 0.66
   lambda: 0.42
+# Benedict (2010, PhD thesis, University of Maryland): hover measurements in air of two
+# cycloidal rotors (R = 3 in, symmetric 40 deg pitching, NACA 0010), the published check of
+# the reference model's physics (shared/reference/README.md). Tilt: the resultant's angle
+# from the vertical, measured at the phase that would point an ideal rotor straight up.
+rotor_rows:
+- case: Benedict 2010 hover, 4 blades, 1800 rpm
+  rotor: benedict_4blade
+  rpm: 1800
+  thrust_N: 1.91
+  power_W: 28.0
+  tilt_deg: 38.5
+- case: Benedict 2010 hover, 3 blades, 2000 rpm
+  rotor: benedict_3blade
+  rpm: 2000
+  thrust_N: 1.47
+  power_W: 27.0
+  tilt_deg: 30.0

@@ -93,6 +93,32 @@ def fig16_rows(out_dir) -> list[dict]:
     return rows
 
 
+def rotor_rows() -> list[dict]:
+    """Benedict's two hover rotors: thrust, power and resultant tilt of the reference model.
+
+    The reference model is evaluated at phase 0 (ideal force straight up, -z in rotor
+    axes) with no free stream; the tilt is the angle of the resultant from the vertical,
+    positive toward +x.
+    """
+    import numpy as np
+
+    from ..propeller.performance import rpm_to_omega
+    from ..propeller.reference import evaluate, load_rotor
+
+    rows = []
+    for spec in _data()["rotor_rows"]:
+        res = evaluate(load_rotor(spec["rotor"]), rpm_to_omega(spec["rpm"]), 0.0, (0.0, 0.0))
+        fx, fz = res.force
+        model = {"thrust_N": float(np.hypot(fx, fz)), "power_W": float(res.power),
+                 "tilt_deg": float(np.degrees(np.arctan2(fx, -fz)))}
+        for quantity in ("thrust_N", "power_W", "tilt_deg"):
+            paper, val = spec[quantity], model[quantity]
+            rows.append({"case": spec["case"], "problem": None, "quantity": quantity, "paper": paper,
+                         "model": val, "rel_error": (val - paper) / abs(paper), "basis": "prediction",
+                         "status": "done" if res.converged else "failed"})
+    return rows
+
+
 def markdown_table(rows: list[dict]) -> str:
     lines = ["| case | quantity | paper | model | difference | basis |", "|---|---|---|---|---|---|"]
     for r in rows:
