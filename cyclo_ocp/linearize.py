@@ -13,8 +13,6 @@ import time
 
 from . import cli
 from .jsonable import write_json
-from .linear import report
-from .linear.problem import analyse
 from .results import OutputDir, base_summary
 from .spec.loading import load_problem
 
@@ -22,6 +20,9 @@ from .spec.loading import load_problem
 def main(args) -> int:
     started = time.perf_counter()
     problem = load_problem(args.problem, args.sets)
+    from .linear import report  # the models and solvers load only for a valid problem
+    from .linear.problem import analyse
+
     with OutputDir(args.out or cli.default_out("linearize", problem.name), "linearize") as out:
         a = analyse(problem, str(args.problem))
         sections = {"name": problem.name, "vehicle": a.model.name, "trim": report.trim_section(a)}

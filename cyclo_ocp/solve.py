@@ -24,6 +24,7 @@ from .spec.loading import load_problem
 
 def solve_summary(problem, res, started: float, problem_path) -> dict:
     """summary.json of a solve: status, objective, time, energy, mesh, verification, rounds."""
+    from .sim.envelope import envelope_report
     from .sim.metrics import energy_summary, manoeuvre_figures
     from .spec.prepare import edge_controls
 
@@ -43,6 +44,9 @@ def solve_summary(problem, res, started: float, problem_path) -> dict:
         "verification": res.verification, "rounds": res.rounds, "figures": figs, "paper": problem.paper,
         "initial_controls": edge_controls(prep.model, prep.u0),
     })
+    envelope = envelope_report(prep.model, tr, problem.environment.current_m_s) if tr is not None else None
+    summary["surrogate_envelope_exceeded"] = bool(envelope and envelope["exceeded"])
+    summary["surrogate_envelope"] = envelope
     return summary
 
 
@@ -90,6 +94,7 @@ def main(args) -> int:
               f"median {cli.fmt(o['median'])}, worst {cli.fmt(o['worst'])} (start {m['best_start']} kept)")
     if not res.ok:
         print(f"  {res.message}", file=sys.stderr)
+    cli.warn_envelope("cyclo_ocp.solve", summary["surrogate_envelope"])
     return cli.EXIT_OK if res.ok else cli.EXIT_FAILED
 
 

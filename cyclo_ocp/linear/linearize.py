@@ -13,7 +13,6 @@ from __future__ import annotations
 from functools import lru_cache
 
 import casadi as ca
-import control
 import numpy as np
 
 from ..names import NX, STATE_INDEX, STATES
@@ -59,7 +58,7 @@ def output_matrix(output_keys: list[str]) -> np.ndarray:
 
 
 def linearize(model: VehicleModel, x, u, output_keys: list[str], current=(0.0, 0.0, 0.0),
-              name: str = "") -> control.StateSpace:
+              name: str = "") -> "control.StateSpace":
     """The linearised vehicle at (x, u) as a continuous ``control.StateSpace``.
 
     Parameters
@@ -74,6 +73,8 @@ def linearize(model: VehicleModel, x, u, output_keys: list[str], current=(0.0, 0
     control.StateSpace with states named as :data:`STATE_SIGNALS`, inputs as
     :func:`input_signals`, outputs as the measured states' SI columns.
     """
+    import control  # imported when needed: it costs seconds (scipy.signal), and a bad input needs none of it
+
     A, B = jacobians(model, x, u, current)
     C = output_matrix(output_keys)
     D = np.zeros((len(output_keys), model.nu))

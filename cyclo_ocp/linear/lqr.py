@@ -18,7 +18,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import control
 import numpy as np
 
 from ..names import STATE_INDEX, STATES
@@ -97,6 +96,8 @@ def design_lqr(A: np.ndarray, B: np.ndarray, states: list[int], integral: list[i
     integral_time_s : Bryson's time for the integral states (s)
     sample_time_s : sample time of the discrete design (zero-order hold)
     """
+    import control  # imported when needed (seconds of scipy.signal)
+
     Aa, Ba = augmented(A, B, states, integral, inputs)
     Q, R = design_weights(state_dev, input_dev, states, integral, inputs, integral_time_s)
     if sample_time_s is None:
@@ -109,12 +110,14 @@ def design_lqr(A: np.ndarray, B: np.ndarray, states: list[int], integral: list[i
                      sample_time_s)
 
 
-def closed_loop_system(A: np.ndarray, B: np.ndarray, design: LQRDesign) -> control.StateSpace:
+def closed_loop_system(A: np.ndarray, B: np.ndarray, design: LQRDesign) -> "control.StateSpace":
     """The linear closed loop from the references of the regulated states to those states.
 
     u = -K ([x_s; xi] - [r; 0]) with xi_dot = x_int - r_int; continuous, for step and
     frequency responses (the discrete design is shown by its poles).
     """
+    import control
+
     Aa, Ba = augmented(A, B, design.states, design.integral, design.inputs)
     n, ns = len(Aa), len(design.states)
     Acl = Aa - Ba @ design.K

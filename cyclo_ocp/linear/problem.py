@@ -12,7 +12,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-import control
 import numpy as np
 
 from ..names import STATE_INDEX, STATE_KEYS, STATES
@@ -146,7 +145,7 @@ class Analysis:
     condition: TrimCondition
     trim: TrimPoint
     trim_unbiased: TrimPoint | None
-    sys: control.StateSpace | None = None
+    sys: "control.StateSpace | None" = None
     fd_error: dict = field(default_factory=dict)
     modes: list = field(default_factory=list)
     controllability: reach.Reachability | None = None

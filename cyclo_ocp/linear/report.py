@@ -10,7 +10,6 @@ from ..jsonable import write_json
 from ..names import STATES, state_key_dict
 from ..units import RPM
 from .linearize import STATE_SIGNALS, input_signals
-from . import plots
 from .lqr import closed_loop_system
 from .modal import eigenvalue_rows, mode_rows
 from .problem import Analysis, Recovery, fly_recoveries
@@ -96,6 +95,7 @@ def write_matrices(out: Path, a: Analysis) -> list[str]:
 
 def design_outputs(problem, a, sections: dict, folder) -> tuple[str, str]:
     """LQR figures, the nonlinear recoveries and the plots; the run's status and message."""
+    from . import plots  # matplotlib only when there is something to plot
     sections.update(design_section(a))
     runs = fly_recoveries(problem, a)
     sections["recovery"] = recovery_section(runs, problem.linear.offset_position_m,

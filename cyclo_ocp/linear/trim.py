@@ -19,6 +19,7 @@ setting can hold is returned with its residual rather than as an error.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import casadi as ca
 import numpy as np
@@ -150,6 +151,26 @@ def _assemble(model: VehicleModel, cond: TrimCondition, free: list[int], z):
     return x, u
 
 
+@lru_cache(maxsize=32)
+def _solvers(model: VehicleModel, structure: TrimCondition, free: tuple, current: tuple):
+    """IPOPT solvers of the minimum-power and least-squares problems of one structure.
+
+    The CP bias and the tilt bound enter only through the variable bounds, so conditions
+    that differ in them share the solvers (``structure`` has them zeroed).
+    """
+    z = ca.SX.sym("z", len(free) + 8)
+    x, u = _assemble(model, structure, list(free), z)
+    g, _ = _steady_equations(model, x, u, structure, ca.DM(current))
+    _, power = model.loads(x, u, ca.DM(current))
+    objective = ca.sum1(power) if power.numel() else ca.SX(0)
+    opts = {"print_time": False, "ipopt": {"print_level": 0, "tol": 1e-12, "constr_viol_tol": 1e-12,
+                                           "max_iter": 500, "sb": "yes"}}
+    # scale the power: the equations are O(1) SI, the power O(100 W)
+    nlp = ca.nlpsol("trim", "ipopt", {"x": z, "f": objective / 100.0, "g": g}, opts)
+    ls = ca.nlpsol("trim_ls", "ipopt", {"x": z, "f": ca.sumsqr(g)}, opts)
+    return nlp, ls
+
+
 def solve_trim(model: VehicleModel, cond: TrimCondition, u_guess: np.ndarray | None = None,
                current=(0.0, 0.0, 0.0), tol: float = 1e-8) -> TrimPoint:
     """The minimum-shaft-power trim of ``cond``, or the least-residual point if none exists.
@@ -163,23 +184,16 @@ def solve_trim(model: VehicleModel, cond: TrimCondition, u_guess: np.ndarray | N
     tol : residual (infinity norm, SI) below which the point counts as a trim
     """
     free = _free_channels(model, cond)
-    z = ca.SX.sym("z", len(free) + 8)
-    x, u = _assemble(model, cond, free, z)
-    g, _ = _steady_equations(model, x, u, cond, ca.DM(current))
-    _, power = model.loads(x, u, ca.DM(current))
-    objective = ca.sum1(power) if power.numel() else ca.SX(0)
+    structure = TrimCondition(cond.speed, cond.descent_rate, cond.turn_radius, tuple(cond.position),
+                              cond.heading, _FrozenDict(cond.fixed))
+    nlp, ls = _solvers(model, structure, tuple(free), tuple(float(c) for c in current))
     lb, ub = _bounds(model, cond, free)
     z0 = np.clip(_initial_guess(model, cond, free, np.zeros(model.nu) if u_guess is None else u_guess), lb, ub)
-    opts = {"print_time": False, "ipopt": {"print_level": 0, "tol": 1e-12, "constr_viol_tol": 1e-12,
-                                           "max_iter": 500, "sb": "yes"}}
-    # scale the power: the equations are O(1) SI, the power O(100 W)
-    nlp = ca.nlpsol("trim", "ipopt", {"x": z, "f": objective / 100.0, "g": g}, opts)
     sol = nlp(x0=z0, lbx=lb, ubx=ub, lbg=0, ubg=0)
     status = nlp.stats()["return_status"]
     zs = np.array(sol["x"]).ravel()
     if not nlp.stats()["success"]:
         # the least-squares residual of the equations (always feasible) ...
-        ls = ca.nlpsol("trim_ls", "ipopt", {"x": z, "f": ca.sumsqr(g)}, opts)
         zs = np.array(ls(x0=z0, lbx=lb, ubx=ub)["x"]).ravel()
         status = f"{status}; least squares: {ls.stats()['return_status']}"
         # ... and, from that point, the minimum-power problem once more
@@ -187,6 +201,13 @@ def solve_trim(model: VehicleModel, cond: TrimCondition, u_guess: np.ndarray | N
         if nlp.stats()["success"]:
             zs, status = np.array(sol["x"]).ravel(), f"{status}; restarted: {nlp.stats()['return_status']}"
     return evaluate_trim(model, cond, free, zs, current, tol, status)
+
+
+class _FrozenDict(dict):
+    """A hashable dict (the fixed controls as part of a cache key)."""
+
+    def __hash__(self):
+        return hash(tuple(sorted(self.items())))
 
 
 def evaluate_trim(model: VehicleModel, cond: TrimCondition, free: list[int], zs: np.ndarray, current,

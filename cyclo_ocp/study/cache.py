@@ -3,8 +3,8 @@
 A point's key is the SHA-256 of: the command, the number of starts, the resolved
 problem (as JSON, keys sorted), the contents of any ``ocp.guess_file`` it reads, and
 :func:`code_version` (the package version and a hash of every source and data file of
-the package that can change a result; the presentation-only modules of this package are
-left out). A rerun of a sweep computes only the points whose key has no entry.
+the package that can change a result; the modules of this package that only read sweep
+files, schedule points or present results are left out). A rerun of a sweep computes only the points whose key has no entry.
 Entries are JSON files written atomically (temporary file, then rename), so an
 interrupted run leaves only complete entries behind.
 """
@@ -21,8 +21,9 @@ from pathlib import Path
 from .. import __version__
 
 PACKAGE_ROOT = Path(__file__).resolve().parents[1]
-# modules that only present results: changing them cannot change a point's numbers
-_PRESENTATION = {"study/plots.py", "study/table.py", "study/execute.py", "study/analysis.py",
+# modules that only read sweep files, schedule or present results: they cannot change a point's numbers
+_PRESENTATION = {"study/__init__.py", "study/plots.py", "study/table.py", "study/execute.py", "study/analysis.py",
+                 "study/sweep_file.py", "study/run.py", "study/report.py", "study/cache.py",
                  "results/plots.py", "sweep.py", "docs.py", "bench.py", "reproduce.py"}
 _SUFFIXES = {".py", ".yaml", ".json", ".npz"}
 

@@ -10,17 +10,20 @@ dotted paths as ``--set`` (``initial.velocity_m_s.0``, ``ocp.control_bounds.cp1_
     mode: grid                     # grid (every combination), zip (side by side), random
     axes:
       - key: base                  # the base problem itself can be an axis
-        values: [../uturn.yaml, ../uturn_sp.yaml]
+        values: [../uturn.yaml, {problem: ../uturn_sp.yaml, sets: [ocp.mesh.intervals=40]}]
       - key: initial.velocity_m_s.0
         values: [0.1, 0.5, 1.0]
         also: [ocp.terminal.u_m_s.value]   # keys that take the same value
+        paired: {ocp.final_time_guess_s: [200, 60, 30]}   # keys with a value of their own per point
       - key: ocp.final_time_s
         grid: {start: 20.0, stop: 40.0, num: 5}
     # random mode: axes with random: {low: .., high: ..}, and samples: {n: 20, seed: 0}
 
 Unknown keys and bad values are :class:`~cyclo_ocp.spec.errors.ProblemError` naming the
 sweep-file key; so is a point whose problem does not pass the problem schema (named by
-the axis that set the offending key).
+the axis that set the offending key). A base given as ``{problem: FILE, sets: [...]}``
+has overrides of its own, applied after the axes' (so a base can keep a key fixed
+that an axis varies for the others); ``--set`` on the command line comes last.
 """
 
 from __future__ import annotations
@@ -67,12 +70,22 @@ class RandomRange(_Strict):
         return self
 
 
+class BaseChoice(_Strict):
+    """One value of the ``base`` axis given with overrides of its own."""
+
+    problem: str = Field(min_length=1, description="problem file, relative to the sweep file")
+    sets: list[str] = Field(default_factory=list, description="--set overrides for this base only")
+
+
 class Axis(_Strict):
     key: str = Field(min_length=1, description="problem key as for --set (or 'base': the base problem file)")
     values: list | None = Field(None, description="the values, as listed")
     grid: GridRange | None = Field(None, description="evenly spaced values")
     random: RandomRange | None = Field(None, description="seeded uniform draws (mode: random)")
     also: list[str] = Field(default_factory=list, description="further problem keys set to the same value")
+    paired: dict[str, list] = Field(default_factory=dict,
+        description="further problem keys with a list of their own, one value per value of this axis "
+                    "(values or grid axes)")
 
     @model_validator(mode="after")
     def _one_source(self):
@@ -81,8 +94,19 @@ class Axis(_Strict):
             raise ValueError(f"give exactly one of values, grid, random (got {', '.join(given) or 'none'})")
         if self.values is not None and not self.values:
             raise ValueError("values is empty")
-        if self.key == BASE_KEY and (self.values is None or self.also):
-            raise ValueError("the base axis takes a list of problem files under values, and no also")
+        if self.paired:
+            if self.random is not None:
+                raise ValueError("paired needs a values or grid axis")
+            n = len(self.listed())
+            bad = [k for k, v in self.paired.items() if len(v) != n]
+            if bad:
+                raise ValueError(f"paired lists need {n} values, one per value of the axis: {', '.join(bad)}")
+        if self.key == BASE_KEY:
+            if self.values is None or self.also or self.paired:
+                raise ValueError("the base axis takes a list of problem files under values, and no also")
+            self.values = [BaseChoice.model_validate(v) if isinstance(v, dict) else v for v in self.values]
+            if not all(isinstance(v, (str, BaseChoice)) for v in self.values):
+                raise ValueError("base values are problem files, or {problem: FILE, sets: [...]}")
         return self
 
     def listed(self) -> list:
@@ -241,22 +265,27 @@ def resolve_points(sweep: SweepFile, path: Path, extra_sets: list[str]) -> list[
 
     axis_of = {}
     for i, a in enumerate(sweep.axes):
-        for k in [a.key, *a.also]:
+        for k in [a.key, *a.also, *a.paired]:
             axis_of[k] = i
     points = []
     for idx, vals in enumerate(axis_values(sweep)):
         base = vals.get(BASE_KEY, sweep.base)
-        if not isinstance(base, str):
-            issues.append((where, f"axes.{list(vals).index(BASE_KEY)}.values", f"{base!r} is not a file name"))
-            continue
+        base_sets = []
+        if isinstance(base, BaseChoice):
+            base, base_sets = base.problem, list(base.sets)
+            vals = {**vals, BASE_KEY: base}
         raw = base_raw(base, f"axes.{axis_of[BASE_KEY]}.values" if BASE_KEY in vals else "base")
         if raw is None:
             continue
-        sets = list(sweep.sets) + list(extra_sets)
+        sets = list(sweep.sets)
         for i, a in enumerate(sweep.axes):
             if a.key == BASE_KEY:
                 continue
             sets += [_set_text(k, vals[a.key]) for k in [a.key, *a.also]]
+            if a.paired:
+                j = a.listed().index(vals[a.key])
+                sets += [_set_text(k, v[j]) for k, v in a.paired.items()]
+        sets += base_sets + list(extra_sets)  # a base's own sets, then the command line's, have the last word
         problem = _point_problem(raw, sets, where, sweep, axis_of, base, issues)
         if problem is None:
             continue
