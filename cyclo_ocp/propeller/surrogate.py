@@ -184,6 +184,7 @@ class CPSurrogate:
                                  f"{len(self.terms[c])} terms")
         self.status = data.get("status", "unknown")
         self._function = None
+        self._structured = None
 
     # ---------------------------------------------------------------- invariants
     def invariants_numpy(self, u, wp, wq):
@@ -270,6 +271,64 @@ class CPSurrogate:
                                          ["omega", "phase", "vx", "vz"], ["fx", "fz", "power"])
         return self._function
 
+    # ---------------------------------------------------------------- structured derivatives
+    def _structured_functions(self) -> dict:
+        """CasADi functions of the structured path, built once per surrogate.
+
+        ``gj``: (u, wp, wq) -> (G, dG/d(u, wp, wq)), the invariants and their 3x3 Jacobian
+        (reverse mode, one sweep per component, sharing the monomials and radial powers);
+        ``w``: (u, wp, wq, gbar) -> the six entries of sum_k gbar_k d2 G_k; ``call``: the
+        call node ``cp_g(y, J, g, D) -> g`` that carries the derivatives (see
+        :meth:`casadi_eval_structured`).
+        """
+        if getattr(self, "_structured", None) is None:
+            self._structured = _build_structured(self)
+        return self._structured
+
+    def casadi_eval_structured(self, omega, phase, vx, vz):
+        """(fx, fz, power) for SX inputs, with derivatives taken through G's three inputs.
+
+        Same values as :meth:`casadi_eval`. The invariants G(u, wp, wq) and their 3x3
+        Jacobian J are evaluated once in the expression graph (monomials and radial powers
+        shared); G enters through a non-inlined call node ``cp_g(y, J, G, D) -> G`` whose
+        derivative functions are given explicitly (chain rule through y = (u, wp, wq)):
+
+        - forward:  dG = J dy                             (9 multiply-adds per direction)
+        - reverse:  ybar = J^T gbar, and W = sum_k gbar_k d2G_k/dy2 once per sweep
+        - forward over reverse (Hessians):  d ybar = W dy + J^T d gbar
+
+        so CasADi's AD of a model built on it never differentiates the 476 expanded terms
+        once per direction. ``D`` is a constant dummy input whose adjoint slot carries W to
+        the forward-over-reverse function (its adjoint is discarded: D is a constant).
+        Exact to second order; every other derivative CasADi may ask for (forward over
+        forward, reverse over reverse, several directions at once from MX) is generated from
+        the bodies of these functions and is exact too, only not structured. The rotation
+        e^{i gamma} and the map to y stay in the caller's graph.
+
+        MX inputs and plain numbers fall back to :meth:`casadi_eval`.
+        """
+        import casadi as ca
+        args = (omega, phase, vx, vz)
+        if not any(isinstance(a, ca.SX) for a in args):
+            return self.casadi_eval(*args)
+        shapes = {a.shape for a in args if isinstance(a, ca.SX)}
+        if shapes != {(1, 1)}:  # element-wise
+            shape = max(shapes, key=lambda sh: sh[0] * sh[1])
+            full = [a if isinstance(a, ca.SX) and a.shape == shape else ca.SX(ca.DM.ones(*shape)) * a
+                    for a in args]
+            outs = [[], [], []]
+            for k in range(shape[0] * shape[1]):
+                r = self.casadi_eval_structured(*[ca.vec(a)[k] for a in full])
+                for o, v in zip(outs, r):
+                    o.append(v)
+            return tuple(ca.reshape(ca.vertcat(*o), shape[0], shape[1]) for o in outs)
+        fs = self._structured_functions()
+        wp, wq, c, s = rotate_in(phase, vx, vz, cos=ca.cos, sin=ca.sin)
+        y = ca.vertcat(omega * self.R, wp, wq)
+        g, J = fs["gj"](y)
+        g = fs["call"](y, J, g, ca.DM.zeros(6))
+        return c * g[0] - s * g[1], s * g[0] + c * g[1], g[2]
+
     def casadi_eval(self, omega, phase, vx, vz):
         """(fx, fz, power) as CasADi expressions.
 
@@ -313,6 +372,60 @@ class CPSurrogate:
     def __repr__(self) -> str:
         n = sum(len(self.terms[c]) for c in COMPONENTS)
         return f"CPSurrogate(K={self.K}, terms={n}, R={self.R}, status={self.status!r})"
+
+
+def _pack_sym(W):
+    """Six entries (lower triangle, column-major) of a symmetric 3x3 matrix."""
+    import casadi as ca
+    return ca.vertcat(W[0, 0], W[1, 0], W[2, 0], W[1, 1], W[2, 1], W[2, 2])
+
+
+def _unpack_sym(w):
+    import casadi as ca
+    return ca.vertcat(ca.horzcat(w[0], w[1], w[2]), ca.horzcat(w[1], w[3], w[4]),
+                      ca.horzcat(w[2], w[4], w[5]))
+
+
+def _build_structured(sur: "CPSurrogate") -> dict:
+    """The CasADi functions of :meth:`CPSurrogate.casadi_eval_structured`.
+
+    Naming follows CasADi's derivative convention (``fwd1_<f>``, ``adj1_<f>``,
+    ``fwd1_adj1_<f>``) so that the functions given in the ``cache`` option are the ones
+    CasADi's AD calls. Inputs that a derivative function does not need are declared
+    structurally empty, so CasADi passes nothing (and computes nothing) for them.
+    """
+    import hashlib
+
+    import casadi as ca
+    tag = hashlib.sha1(json.dumps(sur.data["coefficients"], sort_keys=True).encode()).hexdigest()[:8]
+    name = f"cp_g_{tag}"
+    ys = ca.SX.sym("y", 3)
+    g = ca.vertcat(*sur._invariants_casadi(ys[0], ys[1], ys[2]))
+    J = ca.vertcat(*[ca.gradient(g[k], ys).T for k in range(3)])  # one reverse sweep per component
+    gj = ca.Function(f"cp_gj_{tag}", [ys], [g, J], ["y"], ["g", "J"], {"cse": True})
+    gb = ca.SX.sym("gbar", 3)
+    W = ca.hessian(ca.dot(gb, g), ys)[0]
+    wfun = ca.Function(f"cp_w_{tag}", [ys, gb], [_pack_sym(W)], ["y", "gbar"], ["w"], {"cse": True})
+
+    def E(n):  # structurally empty input: CasADi passes nothing for it
+        return ca.SX.sym("unused", ca.Sparsity(n, 1))
+
+    y, Jm, yd, gbd, wn = (ca.SX.sym("y", 3), ca.SX.sym("J", 3, 3), ca.SX.sym("y_dot", 3),
+                          ca.SX.sym("gbar_dot", 3), ca.SX.sym("w", 6))
+    # inputs of cp_g: y (3), J (3x3), g (3), D (6); output g (3)
+    fwd = ca.Function(f"fwd1_{name}", [y, Jm, E(3), E(6), E(3), yd, E(9), E(3), E(6)], [Jm @ yd])
+    fwd_adj = ca.Function(
+        f"fwd1_adj1_{name}",
+        [y, Jm, E(3), E(6), E(3), gb, E(3), E(9), E(3), wn, yd, E(9), E(3), E(6), E(3), gbd],
+        [_unpack_sym(wn) @ yd + Jm.T @ gbd, ca.SX(9, 1), ca.SX(3, 1), ca.SX.zeros(6)])
+    adj = ca.Function(f"adj1_{name}", [y, Jm, E(3), E(6), E(3), gb],
+                      [Jm.T @ gb, ca.SX(9, 1), ca.SX(3, 1), wfun(y, gb)],
+                      {"cache": {f"fwd1_adj1_{name}": fwd_adj}})
+    gv, D = ca.SX.sym("g", 3), ca.SX.sym("D", 6)
+    call = ca.Function(name, [y, Jm, gv, D], [gv], ["y", "J", "g_in", "D"], ["g"],
+                       {"never_inline": True,
+                        "cache": {f"fwd1_{name}": fwd, f"adj1_{name}": adj}})
+    return {"gj": gj, "w": wfun, "call": call, "fwd": fwd, "adj": adj, "fwd_adj": fwd_adj}
 
 
 @lru_cache(maxsize=8)

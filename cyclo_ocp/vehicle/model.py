@@ -183,9 +183,17 @@ def _channels(cfg: VehicleConfig) -> list[ControlChannel]:
 
 
 def _default_force_map() -> Callable:
+    """The shipped surrogate, wired in with structured derivatives.
+
+    ``casadi_eval_structured`` gives the same values as ``casadi_eval`` but routes CasADi's
+    AD through the surrogate's three inputs (u, wp, wq) and an explicit Jacobian/Hessian
+    of G, so the model's Jacobian and Hessian no longer differentiate the 476 expanded
+    terms once per direction (``docs/speed.md``). Pass ``force_map=load_surrogate().casadi_eval``
+    to :func:`build_model` for the plain expression.
+    """
     from ..propeller.surrogate import load_surrogate  # imported lazily: only CP vehicles need it
 
-    return load_surrogate().casadi_eval
+    return load_surrogate().casadi_eval_structured
 
 
 def build_model(cfg: VehicleConfig, force_map: Callable | None = None) -> VehicleModel:
