@@ -280,6 +280,112 @@ class LinearSection(_Strict):
         return v
 
 
+class MPCWeights(_Strict):
+    position: tuple[float, float, float] = Field((20.0, 20.0, 40.0), ge=0,
+        description="cost per m^2 of north, east and down position error (per second of horizon)")
+    attitude: tuple[float, float, float] = Field((5.0, 5.0, 40.0),
+        description="cost per rad^2 of roll, pitch and heading error (heading as 2 sin(dpsi/2))")
+    velocity: tuple[float, float, float, float, float, float] = Field((5.0, 5.0, 5.0, 1.0, 1.0, 5.0),
+        description="cost per (m/s)^2 of u, v, w and per (rad/s)^2 of p, q, r")
+    terminal_factor: float = Field(5.0, ge=0, description="the state weights at the end of the horizon, times this")
+    control: float = Field(1e-3, ge=0, description="cost per (u / u_max)^2 of every control")
+    power: float = Field(1e-3, ge=0, description="cost per (P / 100 W)^2 of the total shaft power")
+    rate: float = Field(0.5, ge=0, description="cost per (du / (u_max dt))^2 of every control move")
+
+
+class MPCRateLimits(_Strict):
+    cp_rpm_s: float = Field(190.0, gt=0, description="limit on the rate of each Cartesian CP component "
+                            "omega (cos, sin) of the phase (rpm/s)")
+    fin_deg_s: float = Field(20.0, gt=0, description="limit on the rate of every plane (deg/s)")
+    screw_rpm_s: float = Field(190.0, gt=0, description="limit on the rate of the screw (rpm/s)")
+
+
+class MPCEstimator(_Strict):
+    enabled: bool = Field(True, description="estimate the current (offset-free MPC); false: the controller "
+                          "assumes still water")
+    current_walk_m_s: float = Field(5e-3, gt=0, description="random-walk standard deviation of the estimated "
+                                    "current per sample")
+    initial_current_sigma_m_s: float = Field(0.3, gt=0, description="prior standard deviation of the current")
+
+
+class MPCFault(_Strict):
+    cp: str | None = Field(None, description="CP stuck at 0 rpm (e.g. cp1); null: no fault")
+    time_s: float = Field(60.0, ge=0, description="time the CP stops")
+    told: bool = Field(True, description="the controller is told (its model drops the CP) or not")
+
+
+class MPCPlant(_Strict):
+    perturbation: float = Field(0.10, ge=0, lt=1, description="hydrodynamic coefficients of the plant, each "
+                                "times 1 + U(-p, p) (seeded)")
+    cp_map: Literal["reference", "surrogate"] = Field("reference", description="plant CP forces: interpolated "
+                                                      "reference blade-element map, or the controller's surrogate")
+
+
+class MPCCurrent(_Strict):
+    sigma_m_s: float = Field(0.0, ge=0, description="standard deviation of the first-order Gauss-Markov part "
+                             "added to environment.current_m_s (horizontal)")
+    time_constant_s: float = Field(60.0, gt=0, description="time constant of the Gauss-Markov part")
+
+
+class MPCWaves(_Strict):
+    kind: Literal["none", "regular", "jonswap"] = Field("none", description="no waves, one regular wave (height "
+                                                        "hs_m, period tp_s) or a JONSWAP sea")
+    hs_m: float = Field(0.0, ge=0, le=20, description="significant wave height (regular: wave height)")
+    tp_s: float = Field(8.0, gt=0, le=30, description="peak period (regular: period)")
+    direction_deg: float = Field(0.0, description="direction the waves travel to, clockwise from north")
+    gamma: float = Field(3.3, ge=1, le=10, description="JONSWAP peak enhancement factor")
+    components: int = Field(64, ge=1, le=1000, description="JONSWAP: number of frequency components")
+    water_depth_m: float | None = Field(None, gt=0, description="finite water depth; null: deep water")
+
+
+class MPCNoise(_Strict):
+    position_m: float = Field(0.0, ge=0, description="measurement noise (standard deviation) on each position")
+    attitude_deg: float = Field(0.0, ge=0, description="measurement noise on each Euler angle")
+    velocity_m_s: float = Field(0.0, ge=0, description="measurement noise on each linear velocity")
+    rate_deg_s: float = Field(0.0, ge=0, description="measurement noise on each angular rate")
+
+
+class MPCTargets(_Strict):
+    position_rms_m: float | None = Field(None, gt=0, description="largest accepted position error RMS after settling")
+    position_max_m: float | None = Field(None, gt=0, description="largest accepted position error after settling")
+    depth_rms_m: float | None = Field(None, gt=0, description="largest accepted depth error RMS after settling")
+    heading_rms_deg: float | None = Field(None, gt=0, description="largest accepted heading error RMS after settling")
+
+
+class MPCSection(_Strict):
+    controller: Literal["nmpc", "lqr"] = Field("nmpc", description="the NMPC, or the LQR of the problem's "
+                                               "`linear` section (with allocation) in the same loop")
+    mode: Literal["rti", "converged"] = Field("rti", description="one Gauss-Newton SQP step per sample (real-time "
+                                              "iteration), or SQP to convergence")
+    horizon_intervals: int = Field(20, ge=2, le=200, description="intervals of the prediction horizon")
+    sample_time_s: float = Field(0.25, gt=0, le=5, description="sample time of the controller (and the interval)")
+    duration_s: float = Field(120.0, gt=0, le=3600, description="length of the closed-loop run")
+    settling_s: float = Field(30.0, ge=0, description="errors are reported from this time on")
+    seed: int = Field(0, ge=0, description="seed of every random draw (plant, waves, current, noise)")
+    hold_position_m: tuple[float, float, float] | None = Field(None,
+        description="point to hold (NED, m); default: initial.position_m")
+    hold_heading_deg: float = Field(0.0, description="heading to hold")
+    track_solution: str | None = Field(None, description="solution.json of a verified solve to track instead "
+                                       "of holding a point (relative to the working directory)")
+    weights: MPCWeights = Field(default_factory=MPCWeights, description="the quadratic cost")
+    rate_limits: MPCRateLimits = Field(default_factory=MPCRateLimits, description="actuator rate limits")
+    soft_tilt_deg: float = Field(10.0, gt=0, lt=90, description="soft limit on |roll| and |pitch|")
+    slack_weight: float = Field(1e3, ge=0, description="quadratic cost of the soft-limit slack (per rad^2)")
+    slack_weight_linear: float = Field(1e2, ge=0, description="linear cost of the soft-limit slack (per rad)")
+    qp_solver: Literal["daqp", "qpoases", "osqp"] = Field("daqp", description="QP solver of the condensed QP")
+    preview: bool = Field(False, description="feed the controller the wave velocities and accelerations "
+                          "predicted over its horizon")
+    estimator: MPCEstimator = Field(default_factory=MPCEstimator, description="the current estimator (EKF)")
+    fault: MPCFault = Field(default_factory=MPCFault, description="a CP stuck at zero speed")
+    plant: MPCPlant = Field(default_factory=MPCPlant, description="how the plant differs from the model")
+    current: MPCCurrent = Field(default_factory=MPCCurrent, description="slowly varying part of the current")
+    waves: MPCWaves = Field(default_factory=MPCWaves, description="linear waves")
+    noise: MPCNoise = Field(default_factory=MPCNoise, description="measurement noise on what the controller sees")
+    targets: MPCTargets = Field(default_factory=MPCTargets, description="accepted errors, checked in summary.json")
+    jit: bool = Field(True, description="compile the model Jacobian with gcc (cached on disk; falls back to "
+                      "CasADi's virtual machine without a compiler)")
+
+
 class Problem(_Strict):
     name: str = Field(min_length=1, description="name of the case (default output folder runs/<command>/<name>)")
     description: str = Field("", description="free text")
@@ -294,4 +400,5 @@ class Problem(_Strict):
     manoeuvre: Manoeuvre = Field(default_factory=Manoeuvre, description="which manoeuvre figures summaries report")
     ocp: OCPSection | None = Field(None, description="optimal-control section, read by `solve`")
     linear: LinearSection | None = Field(None, description="trim, linearisation and LQR design, read by `linearize`")
+    mpc: MPCSection | None = Field(None, description="closed-loop NMPC (or LQR) run, read by `mpc`")
     paper: dict | None = Field(None, description="the paper's published figures for this case (reported beside ours)")

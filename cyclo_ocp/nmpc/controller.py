@@ -1,0 +1,357 @@
+"""Nonlinear MPC by multiple shooting: real-time iteration (default) or converged SQP.
+
+Each sample solves one Gauss-Newton SQP step of
+
+    min  sum_k |r_x(x_k)|^2 + |r_u(u_k)|^2 + |r_P(x_k, u_k)|^2 + |r_du(u_k - u_{k-1})|^2 + slack cost
+    s.t. x_{k+1} = F(x_k, u_k, p_k) (RK4 step, multiple shooting),  x_0 = x_hat,
+         control bounds, CP speed limit (an octagon in (a, b)), rate limits,
+         |roll|, |pitch| <= limit + s (soft, slack s >= 0),
+
+with quadratic residuals on position, depth, attitude (heading through 2 sin(dpsi / 2), no
+wrap-around) and velocity errors, control effort, shaft power and control rates
+(Diehl, Bock, Schloeder 2005: real-time iteration; Gros et al. 2020, "From linear to
+nonlinear MPC", Sec. 5). The QP is condensed onto the control moves (the shooting gaps and
+the initial-state deviation carried through the chained stage Jacobians, as ACADO does) and
+solved by a dense active-set solver (DAQP by default; qpOASES or OSQP selectable).
+
+Preparation (``prepare``): the stage Jacobians, the condensed Hessian and everything that
+does not depend on the new state estimate. Feedback (``feedback``): the gradient and the
+constraint bounds for x_hat, one QP solve, the control to apply.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from ..names import NX
+from .prediction import PredictionModel
+
+
+@dataclass(frozen=True)
+class MPCSettings:
+    """Horizon, weights, limits and solver of the NMPC (SI units)."""
+
+    horizon: int = 20
+    sample_time_s: float = 0.25
+    mode: str = "rti"                         # "rti" (one SQP step per sample) or "converged"
+    max_sqp_iter: int = 15                    # converged mode
+    sqp_tol: float = 1e-4                     # converged mode: max |du| (scaled)
+    qp_solver: str = "daqp"                   # "daqp", "qpoases" or "osqp"
+    w_position: tuple = (20.0, 20.0, 40.0)    # per m^2 (north, east, down)
+    w_attitude: tuple = (5.0, 5.0, 40.0)      # per rad^2 (roll, pitch, heading)
+    w_velocity: tuple = (5.0, 5.0, 5.0, 1.0, 1.0, 5.0)  # per (m/s)^2, (rad/s)^2
+    terminal_factor: float = 5.0
+    w_control: float = 1e-3                   # per (u / u_max)^2
+    w_power: float = 1e-3                     # per (P / 100 W)^2, shaft power
+    w_rate: float = 0.5                       # per (du / (u_max dt))^2
+    cp_rate_limit_rad_s2: float = 20.0        # |d(a, b)/dt| limit per component
+    fin_rate_limit_rad_s: float = 0.35
+    screw_rate_limit_rad_s2: float = 20.0
+    soft_roll_pitch_rad: float = 0.17         # soft limit on |roll| and |pitch|
+    w_slack: float = 1e3
+    w_slack_linear: float = 1e2
+    cp_fault: tuple = ()                      # indices of CPs the controller knows are stuck
+    preview: bool = False                     # wave preview: predicted wave kinematics over the horizon
+
+
+@dataclass
+class StepInfo:
+    """What one controller call did."""
+
+    ok: bool
+    qp_status: str = ""
+    iterations: int = 0
+    prep_s: float = 0.0
+    feedback_s: float = 0.0
+    qp_s: float = 0.0
+    lin_s: float = 0.0
+    cost: float = float("nan")
+
+
+class NMPC:
+    """Multiple-shooting NMPC on a :class:`PredictionModel`."""
+
+    def __init__(self, model: PredictionModel, settings: MPCSettings):
+        self.m, self.s = model, settings
+        N, nu = settings.horizon, model.nu
+        self.N, self.nu = N, nu
+        self.lin = model.stage_linearisation(N)
+        veh = model.vehicle
+        # control scales and bounds in the Cartesian controls
+        scale, lo, hi, rate = np.ones(nu), np.zeros(nu), np.zeros(nu), np.zeros(nu)
+        for i, j in model.other_slots:
+            ch = veh.channels[j]
+            lo[i], hi[i] = ch.lower, ch.upper
+            scale[i] = max(abs(ch.lower), abs(ch.upper))
+            rate[i] = settings.screw_rate_limit_rad_s2 if ch.name == "screw" else settings.fin_rate_limit_rad_s
+        self.omega_max = []
+        for k, cp in enumerate(veh.cps):
+            ch = veh.channels[veh.channel_index(f"{cp.name}_speed")]
+            wmax = min(abs(ch.lower), abs(ch.upper))
+            r = wmax * math.cos(math.pi / 8)      # octagon inscribed in the speed circle
+            if k in settings.cp_fault:
+                r = 0.0
+            self.omega_max.append(r)
+            for i in model.cp_slots[k]:
+                lo[i], hi[i], scale[i] = -r, r, wmax
+                rate[i] = settings.cp_rate_limit_rad_s2
+        self.scale, self.lo, self.hi, self.rate = scale, lo, hi, rate
+        self.n_slack = 2
+        self.nz = N * nu + self.n_slack
+        # rows: octagon (2 per CP per stage), rates (nu per stage), soft roll/pitch (4 per stage)
+        self.n_oct = 2 * model.n_cp * N
+        self.n_rate = nu * N
+        self.n_soft = 4 * N
+        self.nc = self.n_oct + self.n_rate + self.n_soft
+        self.qp = self._make_qp()
+        self.X = None          # (N+1, 12) state trajectory guess
+        self.U = None          # (N, nu) control trajectory guess
+        self.u_prev = np.zeros(nu)
+        self._prep = None
+        self.health = np.ones(model.n_cp)
+        for k in settings.cp_fault:
+            self.health[k] = 0.0
+        self._const_rows()
+
+    # ------------------------------------------------------------------ set-up
+    def _make_qp(self):
+        sp_h = ca.Sparsity.dense(self.nz, self.nz)
+        sp_a = ca.Sparsity.dense(self.nc, self.nz)
+        solver = self.s.qp_solver
+        opts = {"error_on_fail": False}
+        if solver == "qpoases":
+            opts.update({"printLevel": "none", "sparse": False})
+        elif solver == "osqp":
+            opts.update({"osqp": {"verbose": False, "eps_abs": 1e-6, "eps_rel": 1e-6, "max_iter": 4000}})
+        elif solver == "daqp":
+            pass
+        return ca.conic("mpc_qp", solver, {"h": sp_h, "a": sp_a}, opts)
+
+    def _const_rows(self):
+        """The rows of the octagon and rate constraints (fixed) and their bound offsets."""
+        N, nu, m = self.N, self.nu, self.m
+        A = np.zeros((self.n_oct + self.n_rate, self.nz))
+        r = 0
+        self.oct_bound = []
+        for k in range(N):
+            for c, (ia, ib) in enumerate(m.cp_slots):
+                for sgn in (1.0, -1.0):
+                    A[r, k * nu + ia] = 1.0
+                    A[r, k * nu + ib] = sgn
+                    self.oct_bound.append(math.sqrt(2) * self.omega_max[c])
+                    r += 1
+        for k in range(N):
+            for i in range(nu):
+                A[r, k * nu + i] = 1.0
+                if k > 0:
+                    A[r, (k - 1) * nu + i] = -1.0
+                r += 1
+        self.A_fixed = A
+        self.oct_bound = np.array(self.oct_bound)
+        # rate residual operator: D u - e0 u_prev
+        D = np.eye(N * nu)
+        for k in range(1, N):
+            D[k * nu:(k + 1) * nu, (k - 1) * nu:k * nu] = -np.eye(nu)
+        self.D = D
+
+    def initialise(self, x_hat: np.ndarray, u_guess: np.ndarray | None = None):
+        """Start the plan at rest: states held at ``x_hat``, controls ``u_guess`` (Cartesian)."""
+        u0 = np.zeros(self.nu) if u_guess is None else np.asarray(u_guess, float)
+        self.X = np.tile(np.asarray(x_hat, float), (self.N + 1, 1))
+        self.U = np.tile(u0, (self.N, 1))
+        self.u_prev = u0.copy()
+        self._prep = None
+
+    # ------------------------------------------------------------------ residual pieces
+    def _state_weights(self, k: int) -> np.ndarray:
+        s = self.s
+        w = np.concatenate([s.w_position, s.w_attitude, s.w_velocity]).astype(float)
+        return np.sqrt(w * (s.terminal_factor if k == self.N else 1.0) * self.s.sample_time_s)
+
+    def _state_residual(self, X, Xref):
+        """r (N, 12) and the diagonal of dr/dx (N, 12) of the state errors at stages 1..N."""
+        e = X - Xref
+        dpsi = e[:, 5]
+        e[:, 5] = 2.0 * np.sin(0.5 * dpsi)
+        jd = np.ones_like(e)
+        jd[:, 5] = np.cos(0.5 * dpsi)
+        W = np.array([self._state_weights(k) for k in range(1, self.N + 1)])
+        return W * e, W * jd
+
+    # ------------------------------------------------------------------ preparation
+    def prepare(self, P: np.ndarray, Xref: np.ndarray, Uref: np.ndarray | None = None) -> float:
+        """Linearise at the current guess and condense. ``P`` (N, np) stage parameters,
+        ``Xref`` (N, 12) reference states at stages 1..N, ``Uref`` (N, nu) feed-forward."""
+        t0 = time.perf_counter()
+        N, nu = self.N, self.nu
+        Pm = P.copy()
+        Pm[:, 6:] = Pm[:, 6:] * self.health if self.m.n_cp else Pm[:, 6:]
+        out = self.lin(self.X[:-1].T, self.U.T, Pm.T)
+        t_lin = time.perf_counter() - t0
+        Xn = np.array(out[0]).T                           # (N, 12)
+        A = np.array(out[1]).reshape(NX, N, NX).transpose(1, 0, 2)   # (N, 12, 12)
+        B = np.array(out[2]).reshape(NX, N, nu).transpose(1, 0, 2)   # (N, 12, nu)
+        pw = np.array(out[3]).ravel()
+        dPx = np.array(out[4]).reshape(N, NX)
+        dPu = np.array(out[5]).reshape(N, nu)
+        gaps = Xn - self.X[1:]                            # d_k
+        # condensed prediction: dX_{k+1} = Gam_k dx0 + G_k dU + c_k
+        G = np.zeros((N, NX, N * nu))
+        Gam = np.zeros((N, NX, NX))
+        c = np.zeros((N, NX))
+        for k in range(N):
+            if k == 0:
+                Gam[0] = A[0]
+                c[0] = gaps[0]
+            else:
+                G[k, :, :k * nu] = A[k] @ G[k - 1, :, :k * nu]
+                Gam[k] = A[k] @ Gam[k - 1]
+                c[k] = A[k] @ c[k - 1] + gaps[k]
+            G[k, :, k * nu:(k + 1) * nu] = B[k]
+        rx, jx = self._state_residual(self.X[1:].copy(), Xref)
+        Mx = (jx[:, :, None] * G).reshape(N * NX, N * nu)
+        Mx0 = (jx[:, :, None] * Gam).reshape(N * NX, NX)
+        r0x = (rx + jx * c).ravel()
+        # power residuals at stages 0..N-1 (dx_0 is the initial-state deviation)
+        sp = math.sqrt(self.s.w_power * self.s.sample_time_s) / 100.0
+        Mp = np.zeros((N, N * nu))
+        Mp0 = np.zeros((N, NX))
+        r0p = sp * pw.copy()
+        Mp0[0] = sp * dPx[0]
+        for k in range(N):
+            Mp[k, k * nu:(k + 1) * nu] += sp * dPu[k]
+            if k > 0:
+                Mp[k] += sp * dPx[k] @ G[k - 1]
+                Mp0[k] = sp * dPx[k] @ Gam[k - 1]
+                r0p[k] += sp * dPx[k] @ c[k - 1]
+        M = np.vstack([Mx, Mp])
+        Md0 = np.vstack([Mx0, Mp0])
+        r0 = np.concatenate([r0x, r0p])
+        # control effort and rate: diagonal / banded, added in closed form
+        su = math.sqrt(self.s.w_control * self.s.sample_time_s) / self.scale
+        Su = np.tile(su, N)
+        Uref = np.zeros((N, nu)) if Uref is None else Uref
+        ru = Su * (self.U - Uref).ravel()
+        sr = math.sqrt(self.s.w_rate * self.s.sample_time_s) / (self.scale * self.s.sample_time_s)
+        Sr = np.tile(sr, N)
+        Ubar = self.U.ravel()
+        rr = Sr * (self.D @ Ubar - np.concatenate([self.u_prev, np.zeros((N - 1) * nu)]))
+        SrD = Sr[:, None] * self.D
+        H = np.zeros((self.nz, self.nz))
+        nU = N * nu
+        H[:nU, :nU] = M.T @ M + np.diag(Su**2) + SrD.T @ SrD
+        H[nU:, nU:] = 2 * self.s.w_slack * np.eye(self.n_slack) / 2
+        g_fixed = np.zeros(self.nz)
+        g_fixed[:nU] = M.T @ r0 + Su * ru + SrD.T @ rr
+        g_fixed[nU:] = self.s.w_slack_linear
+        g_dx0 = np.zeros((self.nz, NX))
+        g_dx0[:nU] = M.T @ Md0
+        # soft roll/pitch rows: +/- (xbar + dx) - s <= lim for roll (3) and pitch (4)
+        As = np.zeros((self.n_soft, self.nz))
+        As0 = np.zeros((self.n_soft, NX))
+        bs = np.zeros(self.n_soft)
+        r = 0
+        for k in range(N):
+            for j, sl in ((3, 0), (4, 1)):
+                for sgn in (1.0, -1.0):
+                    As[r, :nU] = sgn * G[k, j]
+                    As0[r] = sgn * Gam[k, j]
+                    As[r, nU + sl] = -1.0
+                    bs[r] = self.s.soft_roll_pitch_rad - sgn * (self.X[k + 1, j] + c[k, j])
+                    r += 1
+        self._prep = dict(H=H, g_fixed=g_fixed, g_dx0=g_dx0, As=As, As0=As0, bs=bs,
+                          cost0=float(r0 @ r0 + ru @ ru + rr @ rr), G=G, Gam=Gam, c=c)
+        self._t_lin = t_lin
+        return time.perf_counter() - t0
+
+    # ------------------------------------------------------------------ feedback
+    def _solve_qp(self, dx0: np.ndarray):
+        p = self._prep
+        nU = self.N * self.nu
+        g = p["g_fixed"] + p["g_dx0"] @ dx0
+        Ub = self.U.ravel()
+        lbx = np.concatenate([np.tile(self.lo, self.N) - Ub, np.zeros(self.n_slack)])
+        ubx = np.concatenate([np.tile(self.hi, self.N) - Ub, np.full(self.n_slack, np.inf)])
+        # octagon rows on U + dU
+        Af = self.A_fixed
+        oct_rows = Af[:self.n_oct, :nU] @ Ub if self.n_oct else np.zeros(0)
+        rate_rows = Af[self.n_oct:, :nU] @ Ub
+        rate_rows[:self.nu] -= self.u_prev
+        rlim = np.tile(self.rate * self.s.sample_time_s, self.N)
+        A = np.vstack([Af, p["As"]])
+        lba = np.concatenate([-self.oct_bound - oct_rows, -rlim - rate_rows, np.full(self.n_soft, -np.inf)])
+        uba = np.concatenate([self.oct_bound - oct_rows, rlim - rate_rows, p["bs"] - p["As0"] @ dx0])
+        # infeasible rate/box combinations (after a fault or a fallback) are relaxed to the box
+        lba = np.minimum(lba, uba)
+        t0 = time.perf_counter()
+        sol = self.qp(h=p["H"], g=g, a=A, lba=lba, uba=uba, lbx=lbx, ubx=ubx)
+        dt = time.perf_counter() - t0
+        stats = self.qp.stats()
+        z = np.array(sol["x"]).ravel()
+        ok = bool(stats.get("success", False)) and np.all(np.isfinite(z))
+        return ok, z, str(stats.get("return_status", "")), dt
+
+    def feedback(self, x_hat: np.ndarray) -> tuple[np.ndarray | None, StepInfo]:
+        """One QP with the new estimate; updates the plan and returns u_0 (Cartesian)."""
+        t0 = time.perf_counter()
+        dx0 = np.asarray(x_hat, float) - self.X[0]
+        dx0[5] = math.remainder(dx0[5], 2 * math.pi)
+        ok, z, status, qp_s = self._solve_qp(dx0)
+        info = StepInfo(ok, status, 1, 0.0, 0.0, qp_s, self._t_lin)
+        if not ok:
+            info.feedback_s = time.perf_counter() - t0
+            return None, info
+        p = self._prep
+        nU = self.N * self.nu
+        dU = z[:nU].reshape(self.N, self.nu)
+        dX = (p["Gam"] @ dx0) + (p["G"] @ z[:nU]) + p["c"]
+        self.X[0] = np.asarray(x_hat, float)
+        self.X[1:] = self.X[1:] + dX
+        self.U = np.clip(self.U + dU, self.lo, self.hi)
+        info.cost = p["cost0"]
+        info.feedback_s = time.perf_counter() - t0
+        return self.U[0].copy(), info
+
+    def set_cp_fault(self, index: int) -> None:
+        """The controller is told that CP ``index`` is stuck at zero speed from now on."""
+        for i in self.m.cp_slots[index]:
+            self.lo[i] = self.hi[i] = 0.0
+            self.U[:, i] = 0.0
+        self.omega_max[index] = 0.0
+        self.health[index] = 0.0
+        self._const_rows()
+
+    def shift(self, P_last: np.ndarray | None = None):
+        """Move the plan one sample on (the last control repeated, the last state propagated)."""
+        self.X[:-1] = self.X[1:]
+        self.U[:-1] = self.U[1:]
+        p = P_last if P_last is not None else self.m.stage_parameters(np.zeros(3), np.zeros(3))
+        self.X[-1] = np.array(self.m.step(self.X[-2], self.U[-1], p)).ravel()
+
+    def control(self, x_hat, P, Xref, Uref=None) -> tuple[np.ndarray | None, StepInfo]:
+        """Preparation and feedback in one call (RTI), or SQP to convergence."""
+        prep_s = self.prepare(P, Xref, Uref)
+        u, info = self.feedback(x_hat)
+        info.prep_s = prep_s
+        if self.s.mode == "converged" and info.ok:
+            for it in range(1, self.s.max_sqp_iter):
+                U_old = self.U.copy()
+                prep_s += self.prepare(P, Xref, Uref)
+                u, inf2 = self.feedback(x_hat)
+                info.qp_s += inf2.qp_s
+                info.feedback_s += inf2.feedback_s
+                info.iterations = it + 1
+                if not inf2.ok:
+                    info.ok, info.qp_status = False, inf2.qp_status
+                    break
+                if np.max(np.abs((self.U - U_old) / self.scale)) < self.s.sqp_tol:
+                    break
+            info.prep_s = prep_s
+        if info.ok:
+            self.u_prev = u.copy()
+        return u, info

@@ -1,0 +1,245 @@
+"""A problem file's ``mpc`` section turned into the closed loop's parts, and the run itself.
+
+:func:`build_loop` checks everything that can be wrong with the problem (a missing
+solution file, an unknown CP, a missing ``linear`` section for the LQR) before any model
+is built, raising :class:`~cyclo_ocp.spec.ProblemError`; :func:`run_problem` flies it.
+Units: the schema's edge units (deg, rpm) are converted here, SI from then on.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..names import NX
+from ..spec.errors import ProblemError
+from ..spec.schema import Problem
+from ..units import DEG, RPM
+
+SOLVE_HINT = "python -m cyclo_ocp.solve {problem} --out {out}"
+
+
+@dataclass
+class LoopParts:
+    """Everything :func:`cyclo_ocp.nmpc.loop.run_loop` needs, built from a problem."""
+
+    problem: Problem
+    vehicle: object
+    pm: object
+    controller: object
+    ekf: object
+    plant: object
+    waves: object
+    current: object
+    noise: object
+    reference: object
+    x0: np.ndarray
+    settings: object
+    fallback: object
+    u0_vehicle: np.ndarray | None
+    build_s: float = 0.0
+    info: dict = field(default_factory=dict)
+
+
+def check_section(problem: Problem, where: str):
+    """The problem's ``mpc`` section, after the checks that need no model."""
+    sec = problem.mpc
+    if sec is None:
+        raise ProblemError(where, "mpc", "the problem has no 'mpc' section")
+    if sec.settling_s >= sec.duration_s:
+        raise ProblemError(where, "mpc.settling_s", f"{sec.settling_s:g} s is not before the end of the run "
+                                                     f"({sec.duration_s:g} s)")
+    if sec.controller == "lqr" and problem.linear is None:
+        raise ProblemError(where, "mpc.controller", "lqr needs the problem's 'linear' section (the trim and design)")
+    if sec.track_solution is not None:
+        path = Path(sec.track_solution)
+        if not path.is_file():
+            src = path.parent.name or "NAME"
+            raise ProblemError(where, "mpc.track_solution",
+                               f"{path} not found: produce it first with "
+                               + SOLVE_HINT.format(problem=f"problems/{src}.yaml", out=path.parent))
+    if sec.waves.kind != "none" and sec.waves.hs_m <= 0:
+        raise ProblemError(where, "mpc.waves.hs_m", f"waves of kind {sec.waves.kind} need a height > 0")
+    return sec
+
+
+def mpc_settings(sec):
+    from .controller import MPCSettings
+
+    w = sec.weights
+    return MPCSettings(
+        horizon=sec.horizon_intervals, sample_time_s=sec.sample_time_s, mode=sec.mode, qp_solver=sec.qp_solver,
+        w_position=tuple(w.position), w_attitude=tuple(w.attitude), w_velocity=tuple(w.velocity),
+        terminal_factor=w.terminal_factor, w_control=w.control, w_power=w.power, w_rate=w.rate,
+        cp_rate_limit_rad_s2=sec.rate_limits.cp_rpm_s * RPM, fin_rate_limit_rad_s=sec.rate_limits.fin_deg_s * DEG,
+        screw_rate_limit_rad_s2=sec.rate_limits.screw_rpm_s * RPM, soft_roll_pitch_rad=sec.soft_tilt_deg * DEG,
+        w_slack=sec.slack_weight, w_slack_linear=sec.slack_weight_linear, preview=sec.preview)
+
+
+def _fault_index(vehicle, sec, where: str):
+    if sec.fault.cp is None:
+        return None
+    names = [cp.name for cp in vehicle.cps]
+    if sec.fault.cp not in names:
+        known = ", ".join(names) if names else "none: the vehicle has no CPs"
+        raise ProblemError(where, "mpc.fault.cp", f"unknown CP '{sec.fault.cp}' (known: {known})")
+    return names.index(sec.fault.cp)
+
+
+def _reference(problem: Problem, sec, pm, where: str):
+    from .reference import HoldPoint, TrackSolution
+
+    if sec.track_solution is None:
+        hold = np.zeros(NX)
+        hold[0:3] = sec.hold_position_m if sec.hold_position_m is not None else problem.initial.position_m
+        hold[5] = sec.hold_heading_deg * DEG
+        return HoldPoint(hold)
+    from ..ocp.solution import Solution
+
+    try:
+        sol = Solution.load(sec.track_solution)
+    except Exception as exc:  # noqa: BLE001  (any unreadable file is bad input)
+        raise ProblemError(where, "mpc.track_solution", f"cannot read {sec.track_solution}: {exc}") from None
+    names = list(getattr(sol, "control_names", []) or [])
+    veh_names = [c.name for c in pm.vehicle.channels]
+    if names[:len(veh_names)] != veh_names:
+        raise ProblemError(where, "mpc.track_solution", f"the solution's controls {names} are not those of "
+                                                        f"{pm.vehicle.name} ({veh_names})")
+    return TrackSolution(sol, pm.from_vehicle, pm.vehicle.nu)
+
+
+class LQRAdapter:
+    """The linear design's LQR (with allocation) behind the NMPC's interface, for the loop."""
+
+    def __init__(self, lqr, pm, settings, reference_state):
+        self.lqr, self.m, self.s = lqr, pm, settings
+        self.N = settings.horizon
+        self.nu = pm.nu
+        self.X = None
+        self.U = None
+        self.u_prev = np.zeros(pm.nu)
+        self.ref_state = np.asarray(reference_state, float)
+        self.k = 0
+
+    def initialise(self, x_hat, u_guess=None):
+        self.lqr.reset()
+        self.k = 0
+
+    def set_cp_fault(self, index: int) -> None:
+        pass  # the design knows of no fault: it is told nothing
+
+    def shift(self, P_last=None):
+        pass
+
+    def control(self, x_hat, P, Xref, Uref=None):
+        from .controller import StepInfo
+
+        t = self.k * self.s.sample_time_s
+        self.k += 1
+        ref = self.lqr.reference(position=Xref[0, 0:3], heading=Xref[0, 5])
+        t0 = time.perf_counter()
+        u = np.asarray(self.lqr.control(t, x_hat, ref), float)
+        uc = self.m.from_vehicle(u)
+        self.u_prev = uc.copy()
+        return uc, StepInfo(True, "lqr", 0, 0.0, time.perf_counter() - t0)
+
+
+def build_loop(problem: Problem, where: str, progress_note=None) -> LoopParts:
+    """All the loop's parts for ``problem`` (bad input raises ``ProblemError``)."""
+    from ..spec.prepare import load_model
+    from .controller import NMPC
+    from .disturbances import CurrentSettings, GaussMarkovCurrent, NoiseSettings
+    from .estimator import CurrentEKF, EKFSettings
+    from .fallback import Fallback
+    from .loop import LoopSettings
+    from .plant import PlantSettings, build_plant
+    from .prediction import PredictionSettings, build_prediction
+    from .waves import WaveField, WaveSettings
+
+    t_start = time.perf_counter()
+    sec = check_section(problem, where)
+    vehicle = load_model(problem, where)
+    fault = _fault_index(vehicle, sec, where)
+    seed = sec.seed
+    dt = sec.sample_time_s
+    s = mpc_settings(sec)
+    pm = build_prediction(vehicle, dt, PredictionSettings(jit=sec.jit))
+    reference = _reference(problem, sec, pm, where)
+    wv = sec.waves
+    waves = WaveField(WaveSettings(kind=wv.kind, significant_height_m=wv.hs_m, peak_period_s=wv.tp_s,
+                                   direction_deg=wv.direction_deg, gamma=wv.gamma, components=wv.components,
+                                   water_depth_m=wv.water_depth_m, seed=seed + 1))
+    plant = build_plant(vehicle, waves, dt, PlantSettings(perturbation=sec.plant.perturbation,
+                                                          cp_map=sec.plant.cp_map, seed=seed),
+                        problem.vehicle.overrides, problem.vehicle.neutral_buoyancy)
+    current = GaussMarkovCurrent(CurrentSettings(mean_m_s=tuple(problem.environment.current_m_s),
+                                                 sigma_m_s=sec.current.sigma_m_s,
+                                                 time_constant_s=sec.current.time_constant_s),
+                                 np.random.default_rng([seed, 2]))
+    nz = sec.noise
+    noise = NoiseSettings(nz.position_m, nz.attitude_deg * DEG, nz.velocity_m_s, nz.rate_deg_s * DEG)
+    est = sec.estimator
+    ekf = CurrentEKF(pm, EKFSettings(current_walk_m_s=est.current_walk_m_s,
+                                     initial_current_m_s=est.initial_current_sigma_m_s, enabled=est.enabled),
+                     noise.sigmas())
+    x0 = np.zeros(NX)
+    ini = problem.initial
+    x0[0:3] = ini.position_m
+    x0[3:6] = np.radians(ini.euler_deg)
+    x0[6:9] = ini.velocity_m_s
+    x0[9:12] = np.radians(ini.rates_deg_s)
+    lqr = None
+    info = {}
+    if problem.linear is not None:
+        from ..linear.problem import controller_from_problem
+
+        try:
+            lqr = controller_from_problem(problem, where)
+        except RuntimeError as exc:
+            if sec.controller == "lqr":
+                raise ProblemError(where, "linear", f"no LQR for this problem: {exc}") from None
+            info["linear_fallback"] = f"unavailable: {exc}"
+    u0 = None
+    if sec.controller == "lqr":
+        controller = LQRAdapter(lqr, pm, s, reference.states([0.0])[0])
+        u0 = np.asarray(lqr.u_trim, float)
+    else:
+        controller = NMPC(pm, s)
+        if lqr is not None:
+            u0 = np.asarray(lqr.u_trim, float)
+    fallback = Fallback(sec.horizon_intervals, linear=lqr if sec.controller == "nmpc" else None)
+    settings = LoopSettings(duration_s=sec.duration_s, settling_s=sec.settling_s, seed=seed, fault_cp=fault,
+                            fault_time_s=sec.fault.time_s, fault_told=sec.fault.told)
+    info.update({"compiled_jacobian": bool(pm.compiled), "linear_controller": lqr is not None})
+    return LoopParts(problem, vehicle, pm, controller, ekf, plant, waves, current, noise, reference, x0,
+                     settings, fallback, u0, time.perf_counter() - t_start, info)
+
+
+def run_parts(parts: LoopParts, progress=None, **overrides):
+    """Fly the loop of ``parts`` (``overrides`` replace fields of its LoopSettings)."""
+    from dataclasses import replace
+
+    from .loop import run_loop
+
+    settings = replace(parts.settings, **overrides) if overrides else parts.settings
+    return run_loop(parts.pm, parts.controller, parts.ekf, parts.plant, parts.waves, parts.current, parts.noise,
+                    parts.reference, parts.x0, settings, parts.fallback, progress, parts.u0_vehicle)
+
+
+def target_checks(sec, m: dict) -> dict:
+    """Each target of the section against the measured figure: value, limit, met."""
+    pairs = {"position_rms_m": "position_error_rms_m", "position_max_m": "position_error_max_m",
+             "depth_rms_m": "depth_error_rms_m", "heading_rms_deg": "heading_error_rms_deg"}
+    out = {}
+    for key, fig in pairs.items():
+        limit = getattr(sec.targets, key)
+        if limit is None:
+            continue
+        value = m.get(fig)
+        out[key] = {"value": value, "limit": limit,
+                    "met": bool(value is not None and math.isfinite(value) and value <= limit)}
+    return out
