@@ -171,3 +171,15 @@ def test_readme_python_example_runs(tmp_path, monkeypatch):
     exec(compile(block, "README.md", "exec"), scope)
     assert scope["result"].status == "optimal"
     assert (tmp_path / "runs" / "mine" / "plan.png").is_file()
+
+
+def test_readme_ocp_library_example_reaches_the_exact_optimum(capsys):
+    """The README's OCP-library snippet runs and prints tf = 2.5 (d / v_max + v_max)."""
+    import re
+
+    text = (ROOT / "README.md").read_text()
+    block = next(b for b in re.findall(r"```python\n(.*?)```", text, re.S) if "from cyclo_ocp.ocp import" in b)
+    scope: dict = {}
+    exec(compile(block, "README.md", "exec"), scope)
+    assert abs(scope["sol"].tf - 2.5) < 1e-6
+    assert "2.49999" in capsys.readouterr().out
