@@ -281,8 +281,9 @@ class LinearSection(_Strict):
 
 
 class MPCWeights(_Strict):
-    position: tuple[float, float, float] = Field((20.0, 20.0, 40.0), ge=0,
-        description="cost per m^2 of north, east and down position error (per second of horizon)")
+    position: tuple[float, float, float] = Field((20.0, 200.0, 40.0),
+        description="cost per m^2 of north, east and down position error (per second of horizon); east is "
+                  "heavier: at rest sway is reached only by rolling the CP thrust (docs/mpc.md)")
     attitude: tuple[float, float, float] = Field((5.0, 5.0, 40.0),
         description="cost per rad^2 of roll, pitch and heading error (heading as 2 sin(dpsi/2))")
     velocity: tuple[float, float, float, float, float, float] = Field((5.0, 5.0, 5.0, 1.0, 1.0, 5.0),
