@@ -39,6 +39,8 @@ def solve_summary(problem, res, started: float, problem_path) -> dict:
         "objective": sol.objective, "objective_kind": problem.ocp.objective,
         "final_time_s": sol.tf, **energy,
         "iterations": res.iterations, "solve_time_s": res.solve_time_s,
+        "build_time_s": sum(r.get("build_time_s") or 0.0 for r in res.rounds),
+        "jit_compile_s": sum(r.get("jit_compile_s") or 0.0 for r in res.rounds),
         "mesh": {"scheme": sol.scheme, "degree": sol.degree, "intervals": sol.n_intervals,
                  "controls": sol.controls, "refinements": len(res.rounds) - 1},
         "verification": res.verification, "rounds": res.rounds, "figures": figs, "paper": problem.paper,

@@ -39,7 +39,8 @@ def problem_setup(name: str, force_map=None):
 
     ``force_map`` replaces the CP surrogate (profiling only).
     """
-    from ..spec import load_problem, prepare
+    from ..spec.loading import load_problem
+    from ..spec.prepare import prepare
     from ..spec.solve import build_ocp
 
     where = str(ROOT / "problems" / f"{name}.yaml")

@@ -1,9 +1,23 @@
-"""Compiled evaluation of the per-point functions: CasADi C code built with gcc, cached.
+"""Compiled evaluation of the per-point functions: CasADi C code built with the C compiler, cached.
 
 The C code comes from CasADi's code generator; the library is built with the system C
-compiler (``CC``, default ``cc``), cached on disk under a hash of the generated code and
-the flags (so a changed model never reuses a stale library), and loaded with
+compiler (``CC``, default ``cc``), cached on disk under a hash of the generated code, the
+CasADi version and the flags (so a changed model, force map or coefficient never reuses a
+stale library: the coefficients are literals of the code), and loaded with
 :func:`casadi.external`. Without a compiler the CasADi virtual machine is kept.
+
+Flags (``CYCLO_OCP_JIT_FLAGS``, default :data:`JIT_FLAGS`): measured on the CP vehicle's
+point Hessian (31k instructions, 1.25 MB of C; 2-core machine under load), gcc ``-O1``
+takes 20 s to build and ``-O0`` 1.8 s, and the ``-O0`` code evaluates 2.1x slower; the
+time goes to register allocation of the one long straight-line function, so flags such
+as ``-fira-region=one`` gain little. :func:`maybe_jit` defaults to ``-O1``
+(:data:`JIT_FLAGS`: small functions, evaluated many times, e.g. by the MPC); the OCP
+transcription to ``-O0`` (:data:`OCP_JIT_FLAGS`: a first solve of a CP problem builds in
+seconds, see ``docs/speed.md``). ``CYCLO_OCP_JIT_FLAGS`` overrides both.
+Several functions given to :func:`jit_many` compile in parallel (one process per core).
+
+``CYCLO_OCP_JIT=0`` turns compilation off everywhere (the ``auto`` default of
+:class:`~cyclo_ocp.ocp.transcription.DirectCollocation` then keeps the VM).
 """
 
 from __future__ import annotations
@@ -13,40 +27,145 @@ import os
 import shutil
 import subprocess
 import tempfile
+import time
 import warnings
 from pathlib import Path
 
 import casadi as ca
 
 JIT_CACHE = Path(os.environ.get("CYCLO_OCP_JIT_CACHE", Path.home() / ".cache" / "cyclo_ocp" / "jit"))
-JIT_FLAGS = ("-O1", "-fPIC", "-shared")
+JIT_FLAGS = ("-O1",)
+# The OCP transcription's default: its point Hessians are the largest functions, built
+# once per problem, and a first solve pays their build (see the module docstring).
+OCP_JIT_FLAGS = ("-O0",)
+_LINK = ("-fPIC", "-shared")
 
 
-def maybe_jit(fn: ca.Function) -> ca.Function:
-    """``fn`` compiled to a shared library (cached by a hash of its C code), else ``fn``.
+def jit_flags(default: tuple[str, ...] = JIT_FLAGS) -> tuple[str, ...]:
+    """Optimisation flags: ``CYCLO_OCP_JIT_FLAGS`` (space separated) or ``default``."""
+    env = os.environ.get("CYCLO_OCP_JIT_FLAGS")
+    return tuple(env.split()) if env else tuple(default)
 
-    The C code comes from CasADi's code generator; the library is built with the system C
-    compiler (``CC``, default ``cc``) and loaded with :func:`casadi.external`.
+
+def compiler() -> str | None:
+    """The C compiler's path (``CC`` or ``cc``), None if there is none or ``CYCLO_OCP_JIT=0``."""
+    if os.environ.get("CYCLO_OCP_JIT", "1") == "0":
+        return None
+    return shutil.which(os.environ.get("CC", "cc"))
+
+
+def jit_enabled(jit) -> bool:
+    """Resolve a ``jit`` setting: True/False as given, ``'auto'``/None: a compiler exists."""
+    if jit in (None, "auto"):
+        return compiler() is not None
+    return bool(jit)
+
+
+def _source(fn: ca.Function) -> str:
+    with tempfile.TemporaryDirectory() as tmp:
+        cg = ca.CodeGenerator(f"{fn.name()}.c", {"with_header": False})
+        cg.add(fn)
+        cg.generate(tmp + os.sep)
+        return Path(tmp, f"{fn.name()}.c").read_text()
+
+
+def library_path(fn: ca.Function, flags: tuple[str, ...] | None = None, source: str | None = None) -> Path:
+    """Where the compiled ``fn`` is cached: name plus a hash of its C code, CasADi version, flags."""
+    flags = jit_flags() if flags is None else tuple(flags)
+    src = _source(fn) if source is None else source
+    key = hashlib.sha1("\n".join([src, ca.__version__, " ".join(flags + _LINK)]).encode()).hexdigest()[:20]
+    return JIT_CACHE / f"{fn.name()}_{key}.so"
+
+
+def _start_build(src: str, lib: Path, flags: tuple[str, ...]):
+    tmp = tempfile.mkdtemp(prefix="cyclo_jit_")
+    c_file = Path(tmp, "src.c")
+    c_file.write_text(src)
+    out = Path(tmp, "lib.so")
+    cmd = [os.environ.get("CC", "cc"), *flags, *_LINK, str(c_file), "-o", str(out), "-lm"]
+    return tmp, out, subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+
+
+def jit_many(fns, flags: tuple[str, ...] | None = None, stats: dict | None = None) -> list:
+    """Each function compiled (cached), the builds run in parallel; VM functions on failure.
+
+    ``stats`` (a dict, updated): ``compile_s`` wall time spent building, ``built`` and
+    ``cached`` counts, ``flags``.
     """
+    fns = list(fns)
+    flags = jit_flags() if flags is None else tuple(flags)
+    st = stats if stats is not None else {}
+    for k in ("compile_s", "built", "cached"):
+        st.setdefault(k, 0)
+    st["flags"] = " ".join(flags)
+    if not fns:
+        return []
+    if compiler() is None:
+        warnings.warn("no C compiler (CC/cc) or CYCLO_OCP_JIT=0: using the CasADi VM")
+        return fns
+    t0 = time.perf_counter()
     try:
         JIT_CACHE.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryDirectory() as tmp:
-            cg = ca.CodeGenerator(f"{fn.name()}.c", {"with_header": False})
-            cg.add(fn)
-            cg.generate(tmp + os.sep)
-            src = Path(tmp, f"{fn.name()}.c").read_text()
-            key = hashlib.sha1((src + " ".join(JIT_FLAGS)).encode()).hexdigest()[:20]
-            lib = JIT_CACHE / f"{fn.name()}_{key}.so"
-            if not lib.exists():
-                c_file = Path(tmp, "src.c")
-                c_file.write_text(src)
-                tmp_lib = Path(tmp, "lib.so")
-                subprocess.run([os.environ.get("CC", "cc"), *JIT_FLAGS, str(c_file), "-o", str(tmp_lib), "-lm"],
-                               check=True, capture_output=True, timeout=3600)
-                shutil.move(str(tmp_lib), str(lib))
-        return ca.external(fn.name(), str(lib))
-    except (OSError, subprocess.SubprocessError, RuntimeError) as exc:  # no compiler: keep the VM
-        warnings.warn(f"JIT compilation of {fn.name()} failed ({exc}); using the CasADi VM")
-        return fn
+        libs, todo = [], {}
+        for fn in fns:
+            src = _source(fn)
+            lib = library_path(fn, flags, src)
+            libs.append(lib)
+            if not lib.exists() and lib not in todo:
+                todo[lib] = src
+        ncpu = max(os.cpu_count() or 1, 1)
+        pending, running, failed = list(todo.items()), [], {}
+        while pending or running:
+            while pending and len(running) < ncpu:
+                lib, src = pending.pop(0)
+                running.append((lib, *_start_build(src, lib, flags)))
+            lib, tmp, out, proc = running.pop(0)
+            _, err = proc.communicate(timeout=3600)
+            if proc.returncode == 0:
+                part = lib.with_suffix(f".{os.getpid()}.part")
+                shutil.copyfile(out, part)
+                os.replace(part, lib)  # atomic: a concurrent reader sees all or nothing
+            else:
+                failed[lib] = err.decode(errors="replace")[-300:]
+            shutil.rmtree(tmp, ignore_errors=True)
+        st["built"] += len(todo) - len(failed)
+        st["cached"] += len(fns) - len(todo)
+        out_fns = []
+        for fn, lib in zip(fns, libs):
+            if lib in failed:
+                warnings.warn(f"JIT compilation of {fn.name()} failed ({failed[lib]}); using the CasADi VM")
+                out_fns.append(fn)
+            else:
+                out_fns.append(ca.external(fn.name(), str(lib)))
+        return out_fns
+    except (OSError, subprocess.SubprocessError, RuntimeError) as exc:  # keep the VM
+        warnings.warn(f"JIT compilation failed ({exc}); using the CasADi VM")
+        return fns
+    finally:
+        st["compile_s"] += time.perf_counter() - t0
 
 
+def maybe_jit(fn: ca.Function, flags: tuple[str, ...] | None = None, stats: dict | None = None) -> ca.Function:
+    """``fn`` compiled to a shared library (cached by a hash of its C code), else ``fn``."""
+    return jit_many([fn], flags, stats)[0]
+
+
+def with_vm_derivatives(compiled: ca.Function, vm: ca.Function) -> ca.Function:
+    """``compiled`` for values, differentiable: first derivatives come from ``vm``.
+
+    A compiled library carries no derivatives; CasADi's nlpsol still differentiates the
+    constraints once (its ``nlp_grad``, for the final multipliers) even when the
+    Jacobian and Hessian are given. The wrapper is a non-inlined MX function whose
+    derivatives (Jacobian, forward and reverse, hence any order) are the VM function's.
+    """
+    if compiled is vm:
+        return vm
+    args = [ca.MX.sym(vm.name_in(i), vm.sparsity_in(i)) for i in range(vm.n_in())]
+    name = vm.name()
+    outs = compiled(*args)
+    outs = list(outs) if isinstance(outs, (list, tuple)) else [outs]
+    # directional derivatives of any order/count go through the VM Jacobian
+    return ca.Function(name, args, outs, vm.name_in(), vm.name_out(),
+                       {"never_inline": True, "enable_forward": False, "enable_reverse": False,
+                        "cache": {f"jac_{name}": vm.jacobian(), f"adj1_{name}": vm.reverse(1),
+                                  f"fwd1_{name}": vm.forward(1)}})

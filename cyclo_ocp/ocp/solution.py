@@ -102,6 +102,9 @@ class Solution:
         ``'constant'``, ``'bernstein'`` (or ``'lagrange'`` for older solution files).
     control_degree : int
         Degree of the continuous control polynomial.
+    build_time, jit_compile_time : float
+        Seconds to build the NLP (transcription, derivatives, solver), and the part of it
+        spent generating and compiling C code (0 with the VM; small once cached).
 
     Look-ups by name: :meth:`state`, :meth:`control`, :meth:`param`; any expression of
     the optimum: :meth:`value`.
@@ -130,6 +133,7 @@ class Solution:
     obj_scale: float = 1.0
     signature: str = ""
     build_time: float = 0.0
+    jit_compile_time: float = 0.0
     state_names: list = field(default_factory=list)
     control_names: list = field(default_factory=list)
     p: np.ndarray | None = None

@@ -51,7 +51,7 @@ import casadi as ca
 import numpy as np
 
 from .collocation import ControlBasis, make_scheme, normalize_mesh, uniform_mesh
-from .jit import maybe_jit
+from .jit import OCP_JIT_FLAGS, jit_enabled, jit_flags, jit_many, with_vm_derivatives
 from .problem import OCP, _box_scale, _vec
 from .solution import Solution, TrajectoryGuess, interp_columns
 
@@ -121,10 +121,16 @@ class DirectCollocation:
         ``'structured'`` (default): first and second derivatives are assembled from
         per-point SX Jacobians/Hessians of the model functions (see the module docstring);
         ``'casadi'``: CasADi's automatic derivatives of the whole NLP (the former method).
-    jit : bool
+    jit : bool or 'auto'
         Compile the per-point model functions and their derivatives to C with the system
         compiler (``cc``/``gcc``), cached on disk by a hash of the generated code
-        (:data:`JIT_CACHE`); falls back to the CasADi VM when compilation fails.
+        (:data:`cyclo_ocp.ocp.jit.JIT_CACHE`); falls back to the CasADi VM when
+        compilation fails. ``'auto'`` (default): compile when a C compiler exists (and
+        ``CYCLO_OCP_JIT`` is not ``0``). The build time is ``Solution.jit_compile_time``
+        (part of ``build_time``; near zero once cached).
+    jit_flags : tuple of str, optional
+        Compiler flags (default :data:`cyclo_ocp.ocp.jit.OCP_JIT_FLAGS`, ``-O0``: builds
+        in seconds; ``('-O1',)`` evaluates faster after a longer first build).
     threads : int
         Evaluate the per-point functions with this many threads (CasADi ``map`` with
         ``'thread'``); 1 = serial.
@@ -151,7 +157,8 @@ class DirectCollocation:
     ipopt_options: dict | None = None
     progress: Callable | None = None
     derivatives: str = "structured"
-    jit: bool = False
+    jit: bool | str = "auto"
+    jit_flags: tuple | None = None
     threads: int = 1
     control_degree: int | None = None
 
@@ -250,6 +257,9 @@ class CollocationNLP:
                              for c, g in zip(ocp.terminal, self._terms)]
         self.nh = sum(h.numel_out(0) for h in self._paths)
         self._layout()
+        # compiled point functions (derivatives='structured'): resolved 'auto', build figures
+        self.jit = method.derivatives == "structured" and jit_enabled(method.jit)
+        self.jit_stats = {"compile_s": 0.0, "built": 0, "cached": 0}
         self._build_outer()
         if method.derivatives == "structured":
             self._build_structured()
@@ -436,10 +446,8 @@ class CollocationNLP:
         return ca.sum2(wd.T @ ((U[:, 1:] - U[:, :-1]) ** 2) / dt)
 
     # ---- derivative modes ----------------------------------------------------------------
-    def _mapped(self, fn, npt, jit=False):
-        method = self.method
-        fn = maybe_jit(fn) if (jit and method.jit) else fn
-        nthreads = max(int(method.threads), 1)
+    def _mapped(self, fn, npt):
+        nthreads = max(int(self.method.threads), 1)
         return fn.map(npt, "thread", nthreads) if nthreads > 1 else fn.map(npt)
 
     def _build_casadi(self):
@@ -527,13 +535,21 @@ class CollocationNLP:
         lfm, lgm = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", self.ng)
         pm = Pm[:nfix]
         Zs = [ca.reshape(ca.mtimes(S, wm), nz, S.size1() // nz) for S in Smats]
+        # every point function (values, Jacobians, Hessians) compiled at once (parallel builds, cached on disk) when jit is on
+        # (the Lagrange integrand stays in the VM: CasADi differentiates the objective)
+        flat = [f for trio in point_fns for f in trio]
+        if self.jit:
+            flags = OCP_JIT_FLAGS if self.method.jit_flags is None else tuple(self.method.jit_flags)
+            comp = jit_many(flat, jit_flags(flags), stats=self.jit_stats)
+            flat = [with_vm_derivatives(c, f) if i % 3 == 0 else c for i, (c, f) in enumerate(zip(comp, flat))]
+        point_fns = [tuple(flat[3 * i:3 * i + 3]) for i in range(len(point_fns))]
         vals, jacs, mu_out = [], [], mu_fn(wm, Pm, lfm, lgm)
         hvals, hblocks, vblocks = [], [], []
         for i, ((fn, fJ, fH), Z) in enumerate(zip(point_fns, Zs)):
             npt = Z.size2()
             vals.append(self._mapped(fn, npt)(Z, pm))
-            jacs.append(self._mapped(fJ, npt, jit=True)(Z, pm))
-            phi_h, H_h, V_h = self._mapped(fH, npt, jit=True)(Z, pm, mu_out[i], mu_out[len(sets) + i])
+            jacs.append(self._mapped(fJ, npt)(Z, pm))
+            phi_h, H_h, V_h = self._mapped(fH, npt)(Z, pm, mu_out[i], mu_out[len(sets) + i])
             hvals.append(phi_h)
             hblocks.append(H_h)
             vblocks.append(V_h)
@@ -780,6 +796,7 @@ class CollocationNLP:
             obj_scale=obj_scale,
             signature=self.signature(obj_scale),
             build_time=self.build_time,
+            jit_compile_time=float(self.jit_stats["compile_s"]),
             state_names=list(self.ocp.state_names),
             control_names=list(self.ocp.control_names),
             p=p,

@@ -131,8 +131,9 @@ class MeshSection(_Strict):
     expand: bool = Field(True, description="derivatives: casadi only: expand the NLP to SX")
     derivatives: Literal["structured", "casadi"] = Field(
         "structured", description="per-point derivatives assembled by the transcription, or CasADi's whole-NLP AD")
-    jit: bool = Field(False, description="compile the per-point functions with gcc (about a minute the first "
-                                         "time for a CP vehicle, cached on disk; then ~2x faster iterations)")
+    jit: bool = Field(True, description="compile the per-point functions with the C compiler when there is one "
+                                        "(cached on disk by a hash of the code: the first build of a CP vehicle "
+                                        "takes seconds, then free; ~3x faster iterations); false: CasADi's VM")
 
 
 class VerificationSection(_Strict):

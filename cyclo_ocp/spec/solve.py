@@ -227,7 +227,8 @@ def solve_problem(problem: Problem, where: str = "", quiet: bool = True) -> Solv
     tr = trajectories.get("last") if sol.success else None
     status = status_of_solve(sol.success, sol.status, bool(ver.get("passed")))
     message = sol.status + (f"; {ver['message']}" if ver.get("message") else "")
-    rounds = [{k: e.get(k) for k in ("round", "intervals", "status", "iterations", "solve_time_s", "objective",
+    rounds = [{k: e.get(k) for k in ("round", "intervals", "status", "iterations", "solve_time_s", "build_time_s",
+                                     "jit_compile_s", "objective",
                                      "tf", "passed", "max_position_error_m", "max_attitude_error_deg",
                                      "terminal_violation")} for e in res.history]
     for r in rounds:

@@ -1,0 +1,155 @@
+"""Fast derivatives (issue 10): the structured CP surrogate derivatives equal CasADi's
+automatic ones, the compiled and virtual-machine paths agree, and the JIT cache key
+follows the model."""
+
+from __future__ import annotations
+
+import copy
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from cyclo_ocp.ocp import jit as jitmod
+from cyclo_ocp.propeller.surrogate import CPSurrogate, load_surrogate
+from cyclo_ocp.vehicle.model import build_model, get_model
+
+needs_cc = pytest.mark.skipif(jitmod.compiler() is None, reason="no C compiler (or CYCLO_OCP_JIT=0)")
+
+
+def _rel_err(a, b) -> float:
+    a, b = np.asarray(ca.DM(a)), np.asarray(ca.DM(b))
+    return float(np.max(np.abs(a - b)) / max(1.0, np.max(np.abs(b))))
+
+
+def _value_jac_hess(expr_fn, n_in: int, n_out: int, name: str) -> ca.Function:
+    """Function(x, weights) -> (f, df/dx, d2(weights . f)/dx2) of expr_fn(x) (SX)."""
+    x, wt = ca.SX.sym("x", n_in), ca.SX.sym("wt", n_out)
+    y = expr_fn(x)
+    return ca.Function(name, [x, wt], [y, ca.jacobian(y, x), ca.hessian(ca.dot(wt, y), x)[0]])
+
+
+def _surrogate_fn(sur: CPSurrogate, structured: bool) -> ca.Function:
+    ev = sur.casadi_eval_structured if structured else sur.casadi_eval
+    return _value_jac_hess(lambda x: ca.vertcat(*ev(x[0], x[1], x[2], x[3])), 4, 3,
+                           "sur_struct" if structured else "sur_plain")
+
+
+def _surrogate_points(n: int, seed: int):
+    """(omega, phase, vx, vz) over the surrogate's envelope and beyond, weights."""
+    rng = np.random.default_rng(seed)
+    pts = np.column_stack([rng.uniform(-40.0, 40.0, n), rng.uniform(-7.0, 7.0, n),
+                           rng.uniform(-1.5, 1.5, n), rng.uniform(-1.5, 1.5, n)])
+    pts[0] = [0.0, 0.3, 0.0, 0.0]  # at rest: the radial regularisation eps dominates
+    return pts, rng.normal(size=(n, 3))
+
+
+def test_surrogate_structured_equals_automatic_derivatives():
+    sur = load_surrogate()
+    fs, fp = _surrogate_fn(sur, True), _surrogate_fn(sur, False)
+    pts, wts = _surrogate_points(25, 0)
+    for x, wt in zip(pts, wts):
+        for a, b in zip(fs(x, wt), fp(x, wt)):
+            assert _rel_err(a, b) < 1e-10
+    # the structured graph really is smaller (the point of the exercise)
+    assert fs.n_instructions() < fp.n_instructions()
+
+
+def _vehicle_fn(model, name: str) -> ca.Function:
+    nx, nu = 12, model.nu
+    return _value_jac_hess(lambda z: model.f(z[:nx], z[nx:], ca.DM([0.1, -0.05, 0.0])), nx + nu, nx, name)
+
+
+def _vehicle_points(model, n: int, seed: int):
+    rng = np.random.default_rng(seed)
+    span = np.minimum(np.abs(model.upper_bounds()), 10.0)
+    pts = [np.concatenate([rng.uniform(-5, 5, 3), rng.uniform(-0.4, 0.4, 3), rng.uniform(-1, 1, 3),
+                           rng.uniform(-0.3, 0.3, 3), rng.uniform(-1, 1, model.nu) * span]) for _ in range(n)]
+    return pts, rng.normal(size=(n, 12))
+
+
+def test_vehicle_model_structured_equals_automatic_derivatives():
+    sur = load_surrogate()
+    structured = get_model("explorer_cp")  # default force map: the structured surrogate
+    plain = build_model(structured.config, force_map=sur.casadi_eval)
+    fs, fp = _vehicle_fn(structured, "veh_struct"), _vehicle_fn(plain, "veh_plain")
+    pts, wts = _vehicle_points(structured, 12, 1)
+    for x, wt in zip(pts, wts):
+        for a, b in zip(fs(x, wt), fp(x, wt)):
+            assert _rel_err(a, b) < 1e-10
+    assert fs.n_instructions() < fp.n_instructions()
+
+
+@needs_cc
+def test_compiled_equals_virtual_machine(tmp_path, monkeypatch):
+    monkeypatch.setattr(jitmod, "JIT_CACHE", tmp_path)
+    fvm = _surrogate_fn(load_surrogate(), True)  # the call node and its derivative functions
+    stats = {}
+    fc = jitmod.maybe_jit(fvm, flags=("-O0",), stats=stats)
+    assert fc.class_name() == "External" and stats["built"] == 1 and stats["compile_s"] > 0
+    pts, wts = _surrogate_points(10, 2)
+    for x, wt in zip(pts, wts):
+        for a, b in zip(fc(x, wt), fvm(x, wt)):
+            assert _rel_err(a, b) < 1e-13
+    # a second request is served from the disk cache
+    again = {}
+    jitmod.maybe_jit(fvm, flags=("-O0",), stats=again)
+    assert again["cached"] == 1 and again["built"] == 0
+
+
+@needs_cc
+def test_compiled_values_keep_derivatives(tmp_path, monkeypatch):
+    monkeypatch.setattr(jitmod, "JIT_CACHE", tmp_path)
+    x = ca.SX.sym("x", 2)
+    vm = ca.Function("small", [x], [ca.vertcat(ca.sin(x[0]) * x[1], x[0] ** 3)], ["x"], ["y"])
+    wrapped = jitmod.with_vm_derivatives(jitmod.maybe_jit(vm, flags=("-O0",)), vm)
+    xm = ca.MX.sym("x", 2)
+    jac = ca.Function("j", [xm], [ca.jacobian(wrapped(xm), xm)])
+    x0 = [0.4, -1.3]
+    assert np.allclose(np.asarray(jac(x0)), [[np.cos(0.4) * -1.3, np.sin(0.4)], [3 * 0.16, 0.0]], atol=1e-14)
+    assert np.allclose(np.asarray(wrapped(x0)).ravel(), np.asarray(vm(x0)).ravel(), rtol=0, atol=0)
+
+
+def test_cache_key_follows_the_model():
+    sur = load_surrogate()
+    om, ph, vx, vz = (ca.SX.sym(n) for n in ("omega", "phase", "vx", "vz"))
+
+    def fn(s: CPSurrogate, structured: bool = True):
+        ev = s.casadi_eval_structured if structured else s.casadi_eval
+        return ca.Function("cp_point", [om, ph, vx, vz], [ca.vertcat(*ev(om, ph, vx, vz))])
+
+    data = copy.deepcopy(sur.data)
+    comp = next(iter(data["coefficients"]))
+    data["coefficients"][comp][0] = float(data["coefficients"][comp][0]) * (1 + 1e-9)
+    other = CPSurrogate(data)
+    base = jitmod.library_path(fn(sur))
+    assert jitmod.library_path(fn(sur)) == base  # deterministic
+    assert jitmod.library_path(fn(other)) != base  # one coefficient changed
+    assert jitmod.library_path(fn(sur, structured=False)) != base  # another force map
+    assert jitmod.library_path(fn(sur), flags=("-O2",)) != base  # other flags
+    assert base.parent == jitmod.JIT_CACHE and base.name.startswith("cp_point_")
+
+
+def test_jit_switch_and_flags(monkeypatch):
+    monkeypatch.setenv("CYCLO_OCP_JIT", "0")
+    assert jitmod.compiler() is None and not jitmod.jit_enabled("auto") and jitmod.jit_enabled(True)
+    monkeypatch.setenv("CYCLO_OCP_JIT_FLAGS", "-O2 -march=native")
+    assert jitmod.jit_flags() == ("-O2", "-march=native")
+    monkeypatch.delenv("CYCLO_OCP_JIT_FLAGS")
+    assert jitmod.jit_flags(("-O0",)) == ("-O0",)
+
+
+@needs_cc
+def test_ocp_compiled_and_vm_give_the_same_optimum(tmp_path, monkeypatch):
+    from cyclo_ocp.ocp import OCP, DirectCollocation, Objective
+
+    monkeypatch.setattr(jitmod, "JIT_CACHE", tmp_path)
+    x, u = ca.SX.sym("x", 2), ca.SX.sym("u", 1)
+    f = ca.Function("f", [x, u], [ca.vertcat(x[1], u - 0.3 * x[1] * ca.sqrt(x[1] ** 2 + 1e-4))])
+    ocp = OCP(f, 2, 1, objective=Objective.min_time(), u_lb=-1.0, u_ub=1.0, tf=(0.1, 50.0))
+    ocp = ocp.fix_initial_state([0.0, 0.0]).add_terminal_state([0, 1], [1.0, 0.0])
+    vm = DirectCollocation(intervals=12, jit=False).solve(ocp)
+    cc = DirectCollocation(intervals=12, jit=True).solve(ocp)
+    assert vm.success and cc.success and vm.iterations == cc.iterations
+    assert abs(vm.tf - cc.tf) < 1e-12 and np.allclose(vm.x_colloc, cc.x_colloc, rtol=0, atol=1e-12)
+    assert vm.jit_compile_time == 0.0 and cc.jit_compile_time > 0.0
