@@ -79,4 +79,33 @@ ocp:
     max_refinements: 3              # mesh refinements until it does
   ipopt: {mu_strategy: adaptive}    # passed to IPOPT as is
 
+# mpc:                              # read by `python -m cyclo_ocp.mpc` (closed loop; docs/mpc.md)
+#   controller: nmpc                # nmpc, or lqr (the `linear` section's LQR with allocation, same loop)
+#   mode: rti                       # rti: one Gauss-Newton SQP step per sample; converged: SQP to tolerance
+#   horizon_intervals: 20
+#   sample_time_s: 0.25
+#   duration_s: 120.0
+#   settling_s: 30.0                # errors are reported from here on
+#   seed: 0                         # every random draw (plant, waves, current, noise): bit-for-bit runs
+#   hold_position_m: [0.0, 0.0, 10.0]   # default: initial.position_m
+#   hold_heading_deg: 0.0
+#   # track_solution: runs/solve/heave/solution.json   # track a verified optimum instead of holding
+#   weights: {position: [20.0, 200.0, 40.0], attitude: [5.0, 5.0, 40.0], velocity: [5, 5, 5, 1, 1, 5],
+#             terminal_factor: 5.0, control: 1.0e-3, power: 1.0e-3, rate: 0.5}
+#   rate_limits: {cp_rpm_s: 190.0, fin_deg_s: 20.0, screw_rpm_s: 190.0}
+#   soft_tilt_deg: 10.0             # soft |roll|, |pitch| limit, slack costed:
+#   slack_weight: 1000.0
+#   slack_weight_linear: 100.0
+#   qp_solver: daqp                 # daqp, qpoases or osqp (condensed QP)
+#   preview: false                  # feed the predicted wave kinematics over the horizon
+#   estimator: {enabled: true, current_walk_m_s: 0.005, initial_current_sigma_m_s: 0.3}
+#   fault: {cp: cp1, time_s: 60.0, told: true}   # cp: null for no fault
+#   plant: {perturbation: 0.10, cp_map: reference}  # hull coefficients x (1 + U(-p, p)); reference CP map
+#   current: {sigma_m_s: 0.02, time_constant_s: 60.0}  # Gauss-Markov part on top of environment.current_m_s
+#   waves: {kind: jonswap, hs_m: 1.0, tp_s: 8.0, direction_deg: 180.0, gamma: 3.3, components: 64,
+#           water_depth_m: null}  # kind: none, regular or jonswap
+#   noise: {position_m: 0.01, attitude_deg: 0.1, velocity_m_s: 0.005, rate_deg_s: 0.05}
+#   targets: {position_rms_m: 0.10, position_max_m: 0.30, depth_rms_m: 0.05, heading_rms_deg: 2.0}
+#   jit: true                       # compile the model Jacobian with gcc (cached)
+
 paper: {source: "Table 8: 1.54 Wh with the paper's hand-picked settings (over 6 s, from 0.5 m/s of heave)"}

@@ -31,6 +31,8 @@ import numpy as np
 from ..names import NX
 from .prediction import PredictionModel
 
+FAULT_BOX_RAD_S = 1e-3   # bound on the controls of a CP the controller knows is stuck
+
 
 @dataclass(frozen=True)
 class MPCSettings:
@@ -95,7 +97,7 @@ class NMPC:
             wmax = min(abs(ch.lower), abs(ch.upper))
             r = wmax * math.cos(math.pi / 8)      # octagon inscribed in the speed circle
             if k in settings.cp_fault:
-                r = 0.0
+                r = FAULT_BOX_RAD_S
             self.omega_max.append(r)
             for i in model.cp_slots[k]:
                 lo[i], hi[i], scale[i] = -r, r, wmax
@@ -319,10 +321,14 @@ class NMPC:
 
     def set_cp_fault(self, index: int) -> None:
         """The controller is told that CP ``index`` is stuck at zero speed from now on."""
+        # a small box, not lo == hi: DAQP reports equal bounds as a failure (measured); the
+        # model multiplies the stuck CP out, so the controls left there do nothing
+        r = FAULT_BOX_RAD_S
         for i in self.m.cp_slots[index]:
-            self.lo[i] = self.hi[i] = 0.0
+            self.lo[i], self.hi[i] = -r, r
             self.U[:, i] = 0.0
-        self.omega_max[index] = 0.0
+            self.u_prev[i] = 0.0   # the rotor is stopped: no rate constraint from its last command
+        self.omega_max[index] = r
         self.health[index] = 0.0
         self._const_rows()
 

@@ -105,7 +105,7 @@ def _reference(problem: Problem, sec, pm, where: str):
     except Exception as exc:  # noqa: BLE001  (any unreadable file is bad input)
         raise ProblemError(where, "mpc.track_solution", f"cannot read {sec.track_solution}: {exc}") from None
     names = list(getattr(sol, "control_names", []) or [])
-    veh_names = [c.name for c in pm.vehicle.channels]
+    veh_names = [c.key for c in pm.vehicle.channels]
     if names[:len(veh_names)] != veh_names:
         raise ProblemError(where, "mpc.track_solution", f"the solution's controls {names} are not those of "
                                                         f"{pm.vehicle.name} ({veh_names})")
