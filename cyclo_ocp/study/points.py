@@ -59,9 +59,21 @@ def _solve_row(problem: Problem, where: str, starts: int) -> dict:
     row.update(flatten(energy["energy_Wh_each"], "energy_Wh_each."))
     row.update(flatten({k: v for k, v in res.verification.items() if k != "message"}, "verification."))
     row.update(flatten(figs, "figures."))
+    row.update(_envelope_columns(prep.model, tr, problem.environment.current_m_s))
     if multi is not None:
         row.update(flatten(multi, "multistart."))
     return row
+
+
+def _envelope_columns(model, tr, current) -> dict:
+    """Whether the run left the CP surrogate's fitted box, and how far (vehicles with CPs)."""
+    from ..sim.envelope import envelope_report
+
+    env = envelope_report(model, tr, current) if tr is not None else None
+    if env is None:
+        return {}
+    return {"surrogate_envelope_exceeded": env["exceeded"], "surrogate_max_inflow_m_s": env["max_inflow_m_s"],
+            "surrogate_max_rpm": env["max_rpm"]}
 
 
 def _simulate_row(problem: Problem, where: str) -> dict:
@@ -76,6 +88,7 @@ def _simulate_row(problem: Problem, where: str) -> dict:
     row["energy_Wh"] = energy["energy_Wh"]
     row.update(flatten(energy["energy_Wh_each"], "energy_Wh_each."))
     row.update(flatten(res.figures, "figures."))
+    row.update(_envelope_columns(res.prepared.model, tr, problem.environment.current_m_s))
     return row
 
 
