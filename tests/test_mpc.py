@@ -178,3 +178,26 @@ def test_malformed_problem_files_exit_2(tmp_path):
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "track.yaml" in lines[0] and "mpc.track_solution" in lines[0]
     assert "python -m cyclo_ocp.solve problems/heave.yaml" in lines[0]
+
+
+def test_cp_fault_told_keeps_solving_and_stops_the_rotor(tmp_path):
+    p = _problem(tmp_path, {"duration_s": 5.0, "settling_s": 0.0, "fault": {"cp": "cp2", "time_s": 2.0}, **EXACT},
+                 position=(0.4, 0.0, 10.5))
+    parts, res = _fly(p)
+    j = parts.vehicle.channel_index("cp2_speed")
+    after = res.t[:len(res.u)] >= 2.0
+    assert res.solver_failures == 0 and res.message == ""
+    assert np.all(res.u[after, j] == 0.0) and np.any(res.u[~after, j] > 1.0)
+    assert parts.controller.health[1] == 0.0
+
+
+def test_bad_mpc_values_name_the_key(tmp_path):
+    from cyclo_ocp.nmpc import scenario
+    from cyclo_ocp.spec.errors import ProblemError
+
+    for mpc, key in (({"control_blocks": [1, 2]}, "mpc.control_blocks"), ({"fault": {"cp": "cp9"}}, "mpc.fault.cp"),
+                     ({"controller": "lqr"}, "mpc.controller"), ({"settling_s": 500.0}, "mpc.settling_s")):
+        p = _problem(tmp_path, mpc)
+        with pytest.raises(ProblemError) as exc:
+            scenario.build_loop(p, "f.yaml")
+        assert exc.value.key == key

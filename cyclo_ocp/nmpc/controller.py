@@ -59,6 +59,7 @@ class MPCSettings:
     w_slack_linear: float = 1e2
     cp_fault: tuple = ()                      # indices of CPs the controller knows are stuck
     preview: bool = False                     # wave preview: predicted wave kinematics over the horizon
+    blocks: tuple = ()                        # move blocking: stages per control block (sum = horizon); () none
 
 
 @dataclass
@@ -110,6 +111,7 @@ class NMPC:
         self.n_rate = nu * N
         self.n_soft = 4 * N
         self.nc = self.n_oct + self.n_rate + self.n_soft
+        self._blocking()
         self.qp = self._make_qp()
         self.X = None          # (N+1, 12) state trajectory guess
         self.U = None          # (N, nu) control trajectory guess
@@ -121,9 +123,37 @@ class NMPC:
         self._const_rows()
 
     # ------------------------------------------------------------------ set-up
+    def _blocking(self):
+        """Move blocking: U = T V with one control vector V_b held over each block of stages.
+
+        The QP is solved in V (``nzv`` unknowns); the octagon and rate rows are kept at the
+        first stage of each block only (the others repeat them), the box bounds of a block
+        are the tightest over its stages. Without blocks T is the identity."""
+        N, nu = self.N, self.nu
+        blocks = tuple(int(b) for b in self.s.blocks) or (1,) * N
+        if sum(blocks) != N or min(blocks) < 1:
+            raise ValueError(f"control blocks {blocks} must be positive and sum to the horizon {N}")
+        self.block_of = np.repeat(np.arange(len(blocks)), blocks)
+        self.starts = np.concatenate([[0], np.cumsum(blocks)[:-1]]).astype(int)
+        self.blocked = len(blocks) < N
+        nb = len(blocks)
+        T = np.zeros((N * nu, nb * nu))
+        for k in range(N):
+            T[k * nu:(k + 1) * nu, self.block_of[k] * nu:(self.block_of[k] + 1) * nu] = np.eye(nu)
+        self.Tf = np.zeros((self.nz, nb * nu + self.n_slack))
+        self.Tf[:N * nu, :nb * nu] = T
+        self.Tf[N * nu:, nb * nu:] = np.eye(self.n_slack)
+        start = np.zeros(N, bool)
+        start[self.starts] = True
+        oct_keep = np.repeat(start, 2 * self.m.n_cp)
+        rate_keep = np.repeat(start, nu)
+        self.row_keep = np.concatenate([oct_keep, rate_keep, np.ones(self.n_soft, bool)])
+        self.nzv = nb * nu + self.n_slack
+        self.ncv = int(self.row_keep.sum())
+
     def _make_qp(self):
-        sp_h = ca.Sparsity.dense(self.nz, self.nz)
-        sp_a = ca.Sparsity.dense(self.nc, self.nz)
+        sp_h = ca.Sparsity.dense(self.nzv, self.nzv)
+        sp_a = ca.Sparsity.dense(self.ncv, self.nzv)
         solver = self.s.qp_solver
         opts = {"error_on_fail": False}
         if solver == "qpoases":
@@ -155,11 +185,13 @@ class NMPC:
                 r += 1
         self.A_fixed = A
         self.oct_bound = np.array(self.oct_bound)
+        self.A_fixed_v = A[self.row_keep[:A.shape[0]]] @ self.Tf
         # rate residual operator: D u - e0 u_prev
         D = np.eye(N * nu)
         for k in range(1, N):
             D[k * nu:(k + 1) * nu, (k - 1) * nu:k * nu] = -np.eye(nu)
         self.D = D
+        self.DT = D @ self.Tf[:N * nu, :len(self.starts) * nu]
 
     def initialise(self, x_hat: np.ndarray, u_guess: np.ndarray | None = None):
         """Start the plan at rest: states held at ``x_hat``, controls ``u_guess`` (Cartesian)."""
@@ -182,7 +214,9 @@ class NMPC:
         e[:, 5] = 2.0 * np.sin(0.5 * dpsi)
         jd = np.ones_like(e)
         jd[:, 5] = np.cos(0.5 * dpsi)
-        W = np.array([self._state_weights(k) for k in range(1, self.N + 1)])
+        if getattr(self, "_W", None) is None:
+            self._W = np.array([self._state_weights(k) for k in range(1, self.N + 1)])
+        W = self._W
         return W * e, W * jd
 
     # ------------------------------------------------------------------ preparation
@@ -202,8 +236,12 @@ class NMPC:
         dPx = np.array(out[4]).reshape(N, NX)
         dPu = np.array(out[5]).reshape(N, nu)
         gaps = Xn - self.X[1:]                            # d_k
-        # condensed prediction: dX_{k+1} = Gam_k dx0 + G_k dU + c_k
-        G = np.zeros((N, NX, N * nu))
+        # condensed prediction in the block controls V (U = T V; T = I without blocking):
+        # dX_{k+1} = Gam_k dx0 + G_k dV + c_k, G_k = A_k G_{k-1} + B_k in block b(k)
+        nb = len(self.starts)
+        nV = nb * nu
+        bo = self.block_of
+        G = np.zeros((N, NX, nV))
         Gam = np.zeros((N, NX, NX))
         c = np.zeros((N, NX))
         for k in range(N):
@@ -211,22 +249,23 @@ class NMPC:
                 Gam[0] = A[0]
                 c[0] = gaps[0]
             else:
-                G[k, :, :k * nu] = A[k] @ G[k - 1, :, :k * nu]
+                w = (bo[k - 1] + 1) * nu                    # blocks reached so far
+                G[k, :, :w] = A[k] @ G[k - 1, :, :w]
                 Gam[k] = A[k] @ Gam[k - 1]
                 c[k] = A[k] @ c[k - 1] + gaps[k]
-            G[k, :, k * nu:(k + 1) * nu] = B[k]
+            G[k, :, bo[k] * nu:(bo[k] + 1) * nu] += B[k]
         rx, jx = self._state_residual(self.X[1:].copy(), Xref)
-        Mx = (jx[:, :, None] * G).reshape(N * NX, N * nu)
+        Mx = (jx[:, :, None] * G).reshape(N * NX, nV)
         Mx0 = (jx[:, :, None] * Gam).reshape(N * NX, NX)
         r0x = (rx + jx * c).ravel()
         # power residuals at stages 0..N-1 (dx_0 is the initial-state deviation)
         sp = math.sqrt(self.s.w_power * self.s.sample_time_s) / 100.0
-        Mp = np.zeros((N, N * nu))
+        Mp = np.zeros((N, nV))
         Mp0 = np.zeros((N, NX))
         r0p = sp * pw.copy()
         Mp0[0] = sp * dPx[0]
         for k in range(N):
-            Mp[k, k * nu:(k + 1) * nu] += sp * dPu[k]
+            Mp[k, bo[k] * nu:(bo[k] + 1) * nu] += sp * dPu[k]
             if k > 0:
                 Mp[k] += sp * dPx[k] @ G[k - 1]
                 Mp0[k] = sp * dPx[k] @ Gam[k - 1]
@@ -234,7 +273,7 @@ class NMPC:
         M = np.vstack([Mx, Mp])
         Md0 = np.vstack([Mx0, Mp0])
         r0 = np.concatenate([r0x, r0p])
-        # control effort and rate: diagonal / banded, added in closed form
+        # control effort (diagonal, summed over each block) and rate (D T, fixed)
         su = math.sqrt(self.s.w_control * self.s.sample_time_s) / self.scale
         Su = np.tile(su, N)
         Uref = np.zeros((N, nu)) if Uref is None else Uref
@@ -243,29 +282,27 @@ class NMPC:
         Sr = np.tile(sr, N)
         Ubar = self.U.ravel()
         rr = Sr * (self.D @ Ubar - np.concatenate([self.u_prev, np.zeros((N - 1) * nu)]))
-        SrD = Sr[:, None] * self.D
-        H = np.zeros((self.nz, self.nz))
-        nU = N * nu
-        H[:nU, :nU] = M.T @ M + np.diag(Su**2) + SrD.T @ SrD
-        H[nU:, nU:] = 2 * self.s.w_slack * np.eye(self.n_slack) / 2
-        g_fixed = np.zeros(self.nz)
-        g_fixed[:nU] = M.T @ r0 + Su * ru + SrD.T @ rr
-        g_fixed[nU:] = self.s.w_slack_linear
-        g_dx0 = np.zeros((self.nz, NX))
-        g_dx0[:nU] = M.T @ Md0
+        SrD = Sr[:, None] * self.DT
+        su2 = np.add.reduceat((Su**2).reshape(N, nu), self.starts, axis=0).ravel()
+        g_u = np.add.reduceat((Su * ru).reshape(N, nu), self.starts, axis=0).ravel()
+        nz = self.nzv
+        H = np.zeros((nz, nz))
+        H[:nV, :nV] = M.T @ M + np.diag(su2) + SrD.T @ SrD
+        H[nV:, nV:] = self.s.w_slack * np.eye(self.n_slack)
+        g_fixed = np.zeros(nz)
+        g_fixed[:nV] = M.T @ r0 + g_u + SrD.T @ rr
+        g_fixed[nV:] = self.s.w_slack_linear
+        g_dx0 = np.zeros((nz, NX))
+        g_dx0[:nV] = M.T @ Md0
         # soft roll/pitch rows: +/- (xbar + dx) - s <= lim for roll (3) and pitch (4)
-        As = np.zeros((self.n_soft, self.nz))
+        As = np.zeros((self.n_soft, nz))
         As0 = np.zeros((self.n_soft, NX))
-        bs = np.zeros(self.n_soft)
-        r = 0
-        for k in range(N):
-            for j, sl in ((3, 0), (4, 1)):
-                for sgn in (1.0, -1.0):
-                    As[r, :nU] = sgn * G[k, j]
-                    As0[r] = sgn * Gam[k, j]
-                    As[r, nU + sl] = -1.0
-                    bs[r] = self.s.soft_roll_pitch_rad - sgn * (self.X[k + 1, j] + c[k, j])
-                    r += 1
+        sg = np.array([1.0, -1.0, 1.0, -1.0])
+        js = np.array([3, 3, 4, 4])
+        As[:, :nV] = (sg[None, :, None] * G[:, js, :]).reshape(self.n_soft, nV)
+        As0[:] = (sg[None, :, None] * Gam[:, js, :]).reshape(self.n_soft, NX)
+        As[np.arange(self.n_soft), nV + np.tile([0, 0, 1, 1], N)] = -1.0
+        bs = (self.s.soft_roll_pitch_rad - sg[None, :] * (self.X[1:, js] + c[:, js])).ravel()
         self._prep = dict(H=H, g_fixed=g_fixed, g_dx0=g_dx0, As=As, As0=As0, bs=bs,
                           cost0=float(r0 @ r0 + ru @ ru + rr @ rr), G=G, Gam=Gam, c=c)
         self._t_lin = t_lin
@@ -273,23 +310,31 @@ class NMPC:
 
     # ------------------------------------------------------------------ feedback
     def _solve_qp(self, dx0: np.ndarray):
+        """The QP in (dV, slack); returns (ok, z in V, status, seconds)."""
         p = self._prep
         nU = self.N * self.nu
         g = p["g_fixed"] + p["g_dx0"] @ dx0
         Ub = self.U.ravel()
-        lbx = np.concatenate([np.tile(self.lo, self.N) - Ub, np.zeros(self.n_slack)])
-        ubx = np.concatenate([np.tile(self.hi, self.N) - Ub, np.full(self.n_slack, np.inf)])
-        # octagon rows on U + dU
+        # box bounds of each block: the tightest over its stages
+        L = (self.lo[None, :] - self.U)
+        Hh = (self.hi[None, :] - self.U)
+        lo = np.maximum.reduceat(L, self.starts, axis=0).ravel()
+        hi = np.minimum.reduceat(Hh, self.starts, axis=0).ravel()
+        lbx = np.concatenate([lo, np.zeros(self.n_slack)])
+        ubx = np.concatenate([hi, np.full(self.n_slack, np.inf)])
+        # octagon and rate rows on U + T dV
         Af = self.A_fixed
         oct_rows = Af[:self.n_oct, :nU] @ Ub if self.n_oct else np.zeros(0)
         rate_rows = Af[self.n_oct:, :nU] @ Ub
         rate_rows[:self.nu] -= self.u_prev
         rlim = np.tile(self.rate * self.s.sample_time_s, self.N)
-        A = np.vstack([Af, p["As"]])
         lba = np.concatenate([-self.oct_bound - oct_rows, -rlim - rate_rows, np.full(self.n_soft, -np.inf)])
         uba = np.concatenate([self.oct_bound - oct_rows, rlim - rate_rows, p["bs"] - p["As0"] @ dx0])
         # infeasible rate/box combinations (after a fault or a fallback) are relaxed to the box
         lba = np.minimum(lba, uba)
+        keep = self.row_keep
+        A = np.vstack([self.A_fixed_v, p["As"]])
+        lba, uba = lba[keep], uba[keep]
         t0 = time.perf_counter()
         sol = self.qp(h=p["H"], g=g, a=A, lba=lba, uba=uba, lbx=lbx, ubx=ubx)
         dt = time.perf_counter() - t0
@@ -309,9 +354,9 @@ class NMPC:
             info.feedback_s = time.perf_counter() - t0
             return None, info
         p = self._prep
-        nU = self.N * self.nu
-        dU = z[:nU].reshape(self.N, self.nu)
-        dX = (p["Gam"] @ dx0) + (p["G"] @ z[:nU]) + p["c"]
+        nV = len(self.starts) * self.nu
+        dU = (self.Tf[:self.N * self.nu, :nV] @ z[:nV]).reshape(self.N, self.nu)
+        dX = (p["Gam"] @ dx0) + (p["G"] @ z[:nV]) + p["c"]
         self.X[0] = np.asarray(x_hat, float)
         self.X[1:] = self.X[1:] + dX
         self.U = np.clip(self.U + dU, self.lo, self.hi)

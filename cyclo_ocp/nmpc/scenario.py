@@ -62,6 +62,10 @@ def check_section(problem: Problem, where: str):
             raise ProblemError(where, "mpc.track_solution",
                                f"{path} not found: produce it first with "
                                + SOLVE_HINT.format(problem=f"problems/{src}.yaml", out=path.parent))
+    if isinstance(sec.control_blocks, list) and (sum(sec.control_blocks) != sec.horizon_intervals
+                                                 or min(sec.control_blocks, default=0) < 1):
+        raise ProblemError(where, "mpc.control_blocks", f"{sec.control_blocks} must be positive and sum to "
+                                                        f"horizon_intervals ({sec.horizon_intervals})")
     if sec.waves.kind != "none" and sec.waves.hs_m <= 0:
         raise ProblemError(where, "mpc.waves.hs_m", f"waves of kind {sec.waves.kind} need a height > 0")
     return sec
@@ -77,7 +81,21 @@ def mpc_settings(sec):
         terminal_factor=w.terminal_factor, w_control=w.control, w_power=w.power, w_rate=w.rate,
         cp_rate_limit_rad_s2=sec.rate_limits.cp_rpm_s * RPM, fin_rate_limit_rad_s=sec.rate_limits.fin_deg_s * DEG,
         screw_rate_limit_rad_s2=sec.rate_limits.screw_rpm_s * RPM, soft_roll_pitch_rad=sec.soft_tilt_deg * DEG,
-        w_slack=sec.slack_weight, w_slack_linear=sec.slack_weight_linear, preview=sec.preview)
+        w_slack=sec.slack_weight, w_slack_linear=sec.slack_weight_linear, preview=sec.preview,
+        blocks=control_blocks(sec.control_blocks, sec.horizon_intervals))
+
+
+def control_blocks(spec, horizon: int) -> tuple:
+    """The block lengths of ``mpc.control_blocks`` (auto: 1, 1, 1, 2, 3, 4, 8, 16, ... cut to fit)."""
+    if spec == "none":
+        return ()
+    if spec != "auto":
+        return tuple(int(b) for b in spec)
+    seq, out = [1, 1, 1, 2, 3, 4], []
+    while sum(out) < horizon:
+        nxt = seq[len(out)] if len(out) < len(seq) else 2 * out[-1]
+        out.append(min(nxt, horizon - sum(out)))
+    return tuple(out)
 
 
 def _fault_index(vehicle, sec, where: str):
@@ -160,8 +178,11 @@ def build_loop(problem: Problem, where: str, progress_note=None) -> LoopParts:
     from .prediction import PredictionSettings, build_prediction
     from .waves import WaveField, WaveSettings
 
+    from .threads import limit_blas_threads
+
     t_start = time.perf_counter()
     sec = check_section(problem, where)
+    limit_blas_threads(1)
     vehicle = load_model(problem, where)
     fault = _fault_index(vehicle, sec, where)
     seed = sec.seed

@@ -375,6 +375,9 @@ class MPCSection(_Strict):
     slack_weight: float = Field(1e3, ge=0, description="quadratic cost of the soft-limit slack (per rad^2)")
     slack_weight_linear: float = Field(1e2, ge=0, description="linear cost of the soft-limit slack (per rad)")
     qp_solver: Literal["daqp", "qpoases", "osqp"] = Field("daqp", description="QP solver of the condensed QP")
+    control_blocks: list[int] | Literal["auto", "none"] = Field("auto", description="move blocking: stages over "
+        "which each control move is held, summing to horizon_intervals; auto: 1, 1, 1, 2, 3, 4, 8, 16, ... "
+        "(the last cut to fit); none: a move every interval")
     preview: bool = Field(False, description="feed the controller the wave velocities and accelerations "
                           "predicted over its horizon")
     estimator: MPCEstimator = Field(default_factory=MPCEstimator, description="the current estimator (EKF)")
