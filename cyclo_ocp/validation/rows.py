@@ -124,5 +124,7 @@ def markdown_table(rows: list[dict]) -> str:
     for r in rows:
         model = "n/a" if r["model"] is None else f"{r['model']:.3g}"
         diff = "n/a" if r["rel_error"] is None else f"{100 * r['rel_error']:+.0f} %"
+        if r["model"] is not None and r["quantity"].endswith("_deg"):
+            diff = f"{r['model'] - r['paper']:+.1f} deg"  # an angle's percentage says little (0 is not special)
         lines.append(f"| {r['case']} | {r['quantity']} | {r['paper']:g} | {model} | {diff} | {r['basis']} |")
     return "\n".join(lines) + "\n"
