@@ -14,11 +14,13 @@ from pathlib import Path
 from . import cli
 from .jsonable import write_json
 from .results import OutputDir, base_summary
-from .validation import evaluate_rows, fig16_rows, markdown_table, registered_rows, rotor_rows
 
 
 def main(args) -> int:
     started = time.perf_counter()
+    # the models load only once the arguments parse (--help and bad input answer at once)
+    from .validation import evaluate_rows, fig16_rows, markdown_table, registered_rows, rotor_rows
+
     log = (lambda msg: None) if args.quiet else (lambda msg: print(f"  {msg}", file=sys.stderr, flush=True))
     with OutputDir(args.out or Path("runs") / "reproduce", "reproduce") as out:
         rows = evaluate_rows(registered_rows(), log)
