@@ -39,7 +39,7 @@ def _ours(duration_s: float):
         "nmpc_qp_median_ms": float(np.median(res.qp_s[1:]) * 1e3),
         "nmpc_compiled_jacobian": bool(parts.pm.compiled),
         "target_median_ms": 5.0, "target_p95_ms": 15.0,
-        "position_error_rms_m": loop.metrics(res, 0.0)["position_error_rms_m"]}
+        "position_error_rms_whole_run_m": loop.metrics(res, 0.0)["position_error_rms_m"]}
 
 
 def _do_mpc(parts, steps: int) -> dict:

@@ -139,9 +139,8 @@ def saturation(res: LoopResult, vehicle, settling_s: float) -> dict:
         span = max(hi - lo, 1e-12)
         at = (u >= hi - 0.02 * span) | (u <= lo + 0.02 * span) if not ch.name.endswith("_speed") else \
             (np.abs(u) >= 0.95 * max(abs(hi), abs(lo)))
-        key = ch.name
-        out[key] = {"fraction_at_limit": float(np.mean(at)),
-                    "max_abs": float(np.max(np.abs(u)) * (60 / (2 * np.pi) if ch.unit == "rad/s" else 180 / np.pi)),
-                    "limit": float(max(abs(hi), abs(lo)) * (60 / (2 * np.pi) if ch.unit == "rad/s" else 180 / np.pi)),
-                    "unit": "rpm" if ch.unit == "rad/s" else "deg"}
+        speed = ch.unit in ("rad/s", "rad_s")
+        to_edge, unit = (60 / (2 * np.pi), "rpm") if speed else (180 / np.pi, "deg")
+        out[ch.name] = {"fraction_at_limit": float(np.mean(at)), "max_abs": float(np.max(np.abs(u)) * to_edge),
+                        "limit": float(max(abs(hi), abs(lo)) * to_edge), "unit": unit}
     return out
