@@ -153,3 +153,33 @@ def test_ocp_compiled_and_vm_give_the_same_optimum(tmp_path, monkeypatch):
     assert vm.success and cc.success and vm.iterations == cc.iterations
     assert abs(vm.tf - cc.tf) < 1e-12 and np.allclose(vm.x_colloc, cc.x_colloc, rtol=0, atol=1e-12)
     assert vm.jit_compile_time == 0.0 and cc.jit_compile_time > 0.0
+
+
+@pytest.mark.parametrize("linear_solver", ["mumps", "spral"])
+def test_linear_solver_options_reach_the_same_optimum(linear_solver):
+    """Each linear solver CasADi's IPOPT ships (``ocp.ipopt.linear_solver``) converges to the
+    same optimum of a small shipped problem within the verification tolerances, started
+    from a perturbed copy of it. (From the problem's own guess the min-time heave has
+    several local optima, and the solvers' different pivoting can pick different ones:
+    see docs/speed.md.)"""
+    from cyclo_ocp.benchmarks.ocp_cases import problem_setup
+    from cyclo_ocp.ocp import DirectCollocation, TrajectoryGuess
+
+    problem, prep, ocp, guess = problem_setup("heave_sp")
+    ver = problem.ocp.verification
+
+    def method(ls):
+        return DirectCollocation(intervals=10, jit=False, ipopt_options={**problem.ocp.ipopt, "linear_solver": ls})
+
+    ref = method("mumps").solve(ocp, guess)
+    assert ref.success
+    t = np.linspace(0.0, ref.tf, 41)
+    rng = np.random.default_rng(4)
+    x = ref.state_at(t) * (1 + 0.02 * rng.standard_normal((t.size, ocp.nx)))
+    u = ref.control_at(t) * (1 + 0.02 * rng.standard_normal((t.size, ocp.nu)))
+    other = method(linear_solver).solve(ocp, TrajectoryGuess(t, x, u, 1.03 * ref.tf))
+    assert other.success
+    assert abs(other.tf - ref.tf) <= 1e-6 * ref.tf
+    tau = np.linspace(0.0, 1.0, 41)
+    d = np.linalg.norm(other.state_at(tau * other.tf)[:, :3] - ref.state_at(tau * ref.tf)[:, :3], axis=1)
+    assert np.max(d) <= ver.position_tol_m

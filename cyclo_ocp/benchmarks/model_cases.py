@@ -84,5 +84,79 @@ def bench_cp_surrogate() -> dict:
             "reference_ms_per_point": ref_ms, "reference_map_20k_points_min": ref_ms * 20000 / 60000}
 
 
+def _derivative_functions(model, tag: str):
+    """f(x, u), its Jacobian in (x, u), and the Lagrangian Hessian d2(lam . f)/d(x, u)2."""
+    import casadi as ca
+
+    x, u, lam = ca.SX.sym("x", 12), ca.SX.sym("u", model.nu), ca.SX.sym("lam", 12)
+    z = ca.vertcat(x, u)
+    xdot = model.f(x, u, ca.DM([0.1, -0.05, 0.0]))
+    return (ca.Function(f"f_{tag}", [x, u, lam], [xdot]),
+            ca.Function(f"jac_{tag}", [x, u, lam], [ca.jacobian(xdot, z)]),
+            ca.Function(f"hess_{tag}", [x, u, lam], [ca.triu(ca.hessian(ca.dot(lam, xdot), z)[0])]))
+
+
+def _per_point_us(fn, model, npt: int = 200, repeat: int = 15) -> float:
+    """Cost (us) of one point: best of ``repeat`` mapped calls over ``npt`` random points."""
+    rng = np.random.default_rng(3)
+    span = np.minimum(np.abs(model.upper_bounds()), 10.0)
+    X = np.vstack([rng.uniform(-5, 5, (3, npt)), rng.uniform(-0.4, 0.4, (3, npt)), rng.uniform(-1, 1, (3, npt)),
+                   rng.uniform(-0.3, 0.3, (3, npt))])
+    U = rng.uniform(-1, 1, (model.nu, npt)) * span[:, None]
+    L = rng.normal(size=(12, npt))
+    fm = fn.map(npt)
+    fm(X, U, L)
+    return _best_of(lambda: fm(X, U, L), repeat) / npt * 1e6
+
+
+def bench_model_derivatives() -> dict:
+    """CP vehicle dynamics f, Jacobian J and Lagrangian Hessian H per point (issue 10 targets
+    J/f <= 3, H/f <= 6), in one run: structured surrogate derivatives against the plain
+    expanded surrogate (CasADi AD of every term), in the CasADi VM and compiled (gcc -O1 and
+    -O0, the OCP default), and the fin-steered vehicle for reference. Builds are timed on a
+    private cache directory (first-run cost)."""
+    import tempfile
+    from pathlib import Path
+
+    from ..ocp import jit as jitmod
+    from ..propeller.surrogate import load_surrogate
+    from ..vehicle.model import build_model, get_model
+
+    cp = get_model("explorer_cp")
+    plain = build_model(cp.config, force_map=load_surrogate().casadi_eval)
+    fin = get_model("explorer_sp")
+    out = {"case": "model_derivatives", "points_per_call": 200}
+    variants = [("cp_structured_vm", cp, None), ("cp_plain_vm", plain, None), ("fin_vm", fin, None)]
+    if jitmod.compiler() is not None:
+        variants += [("cp_structured_O1", cp, ("-O1",)), ("cp_structured_O0", cp, ("-O0",)),
+                     ("cp_plain_O0", plain, ("-O0",))]
+    old_cache = jitmod.JIT_CACHE
+    with tempfile.TemporaryDirectory() as tmp:
+        jitmod.JIT_CACHE = Path(tmp)
+        try:
+            for tag, model, flags in variants:
+                fns = _derivative_functions(model, tag.split("_O")[0])
+                out[f"{tag}_instructions_f_J_H"] = "/".join(str(f.n_instructions()) for f in fns)
+                if flags is not None:
+                    st = {}
+                    fns = jitmod.jit_many(fns, flags, stats=st)
+                    out[f"{tag}_build_s"] = st["compile_s"]
+                us = [_per_point_us(f, model) for f in fns]
+                out.update({f"{tag}_f_us": us[0], f"{tag}_J_us": us[1], f"{tag}_H_us": us[2],
+                            f"{tag}_J_over_f": us[1] / us[0], f"{tag}_H_over_f": us[2] / us[0]})
+        finally:
+            jitmod.JIT_CACHE = old_cache
+    # The structured f also evaluates the surrogate's 3x3 Jacobian (it feeds the call node),
+    # so the honest reference for "the cost of the dynamics" is the plain f of the same path.
+    out["cp_structured_vm_J_over_plain_f"] = out["cp_structured_vm_J_us"] / out["cp_plain_vm_f_us"]
+    out["cp_structured_vm_H_over_plain_f"] = out["cp_structured_vm_H_us"] / out["cp_plain_vm_f_us"]
+    if "cp_plain_O0_f_us" in out:
+        out["cp_structured_O0_J_over_plain_f"] = out["cp_structured_O0_J_us"] / out["cp_plain_O0_f_us"]
+        out["cp_structured_O0_H_over_plain_f"] = out["cp_structured_O0_H_us"] / out["cp_plain_O0_f_us"]
+    out["target_J_over_f"], out["target_H_over_f"] = 3.0, 6.0
+    return out
+
+
 def bench_cases() -> dict:
-    return {"turning_circle": bench_turning_circle, "cp_surrogate": bench_cp_surrogate}
+    return {"turning_circle": bench_turning_circle, "cp_surrogate": bench_cp_surrogate,
+            "model_derivatives": bench_model_derivatives}

@@ -14,9 +14,15 @@ the ratios ours / rockit. The ``ocp_surrogate_share`` case solves the CP heave a
 with the real CP surrogate and with a small stand-in force map (profiling only) to show
 how much of the evaluation time the surrogate takes.
 
+Ours starts from the problem's coarse-mesh optimum (``ocp.mesh.coarse_intervals``, 10 by
+default), as the solve command does; ``ours_iterations`` counts both meshes,
+``ours_fine_iterations`` the N-interval one, and ``ours_per_iter_ms`` is per fine
+iteration (the same mesh as rockit's). ``ocp_per_iteration_<problem>`` solves ours at
+N = 25, 50, 100, 200 (cost per iteration against N).
+
 Environment: ``CYCLO_OCP_BENCH_JIT=0`` solves ours without compiling the point functions
-(default: compiled, cached under :data:`cyclo_ocp.ocp.jit.JIT_CACHE`; the first
-run pays the compilation, reported in ``ours_build_s``).
+(default: compiled on a private empty cache, so ``ours_build_s`` is the first-run build;
+``CYCLO_OCP_BENCH_WARM=1`` uses the shared cache instead).
 """
 
 from __future__ import annotations
@@ -80,23 +86,41 @@ def _split(stats: dict) -> tuple[float, float]:
 
 
 # --------------------------------------------------------------------------- the two solvers
-def solve_ours(ocp, guess, problem, N: int, jit: bool | None = None) -> dict:
-    """Solve with cyclo_ocp's DirectCollocation; a flat dict of figures (prefix ``ours_``)."""
+def solve_ours(ocp, guess, problem, N: int, jit: bool | None = None, coarse: int | None | str = "problem",
+               ipopt: dict | None = None) -> dict:
+    """Solve with cyclo_ocp's DirectCollocation; a flat dict of figures (prefix ``ours_``).
+
+    ``coarse``: intervals of the coarse-mesh start (default: the problem's
+    ``ocp.mesh.coarse_intervals``; None: off). Its build is part of ``ours_build_s``, its
+    solve of ``ours_solve_s``; ``ours_iterations`` counts both meshes,
+    ``ours_fine_iterations`` the N-interval mesh alone. ``ipopt``: extra IPOPT options.
+    """
     from ..ocp.transcription import DirectCollocation
 
     if jit is None:
         jit = os.environ.get("CYCLO_OCP_BENCH_JIT", "1") != "0"
     m = problem.ocp.mesh
+    nc = m.coarse_intervals if coarse == "problem" else coarse
+    opts = {**_ipopt_options(problem), **(ipopt or {})}
     method = DirectCollocation(intervals=N, scheme="radau", degree=3, controls=m.controls, jit=jit,
-                               ipopt_options=_ipopt_options(problem) or None)
+                               coarse_intervals=nc, ipopt_options=opts or None)
     t0 = time.perf_counter()
     nlp = method.transcribe(ocp)
     build = time.perf_counter() - t0
+    t1 = time.perf_counter()
     sol = nlp.solve(guess)
-    return {"ours_status": sol.status, "ours_iterations": sol.iterations, "ours_solve_s": sol.solve_time,
-            "ours_per_iter_ms": 1e3 * sol.solve_time / max(sol.iterations, 1),
-            "ours_fn_s": sol.function_time, "ours_rest_s": sol.solve_time - sol.function_time,
-            "ours_build_s": build, "ours_tf_s": sol.tf, "ours_jit": bool(jit)}
+    wall = time.perf_counter() - t1
+    coarse_nlp = getattr(nlp, "_coarse_nlp", None)
+    if coarse_nlp is not None:
+        build += coarse_nlp.build_time
+    fine_fn = sol.function_time
+    it = sol.iterations + sol.coarse_iterations
+    return {"ours_status": sol.status, "ours_iterations": it, "ours_fine_iterations": sol.iterations,
+            "ours_coarse_intervals": nc if sol.coarse_iterations else 0, "ours_solve_s": sol.solve_time,
+            "ours_per_iter_ms": 1e3 * (sol.solve_time - sol.coarse_solve_time) / max(sol.iterations, 1),
+            "ours_fn_s": fine_fn, "ours_rest_s": sol.solve_time - sol.coarse_solve_time - fine_fn,
+            "ours_build_s": build, "ours_jit_compile_s": sol.jit_compile_time, "ours_tf_s": sol.tf,
+            "ours_objective": sol.objective, "ours_jit": bool(nlp.jit), "ours_solve_wall_s": wall}
 
 
 def rockit_available() -> bool:
@@ -210,11 +234,43 @@ def solve_rockit(ocp, guess, problem, N: int) -> dict:
 
 
 # --------------------------------------------------------------------------- cases
+def _cold_cache():
+    """A private, empty JIT cache (first-run build times), unless CYCLO_OCP_BENCH_WARM=1."""
+    import contextlib
+    import tempfile
+
+    from ..ocp import jit as jitmod
+
+    @contextlib.contextmanager
+    def ctx():
+        if os.environ.get("CYCLO_OCP_BENCH_WARM") == "1":
+            yield
+            return
+        old = jitmod.JIT_CACHE
+        with tempfile.TemporaryDirectory() as tmp:
+            jitmod.JIT_CACHE = Path(tmp)
+            try:
+                yield
+            finally:
+                jitmod.JIT_CACHE = old
+    return ctx()
+
+
 def bench_ocp(name: str, N: int) -> dict:
-    """One problem at N Radau-3 intervals: ours and (if installed) rockit, side by side."""
+    """One problem at N Radau-3 intervals: ours and (if installed) rockit, side by side.
+
+    Ours is built on an empty JIT cache (``ours_build_s`` includes the first-run compile,
+    ``ours_jit_compile_s``); ``ours_build_cached_s`` is the same build again (cache hit).
+    """
+    from ..ocp.transcription import DirectCollocation
+
     problem, prep, ocp, guess = problem_setup(name)
     out = {"case": f"ocp_{name}_N{N}", "N": N}
-    out.update(solve_ours(ocp, guess, problem, N))
+    with _cold_cache():
+        out.update(solve_ours(ocp, guess, problem, N))
+        t0 = time.perf_counter()
+        DirectCollocation(intervals=N, controls=problem.ocp.mesh.controls).transcribe(ocp)
+        out["ours_build_cached_s"] = time.perf_counter() - t0
     if not rockit_available():
         out["rockit"] = "skipped (rockit not installed: pip install rockit-meco)"
         return out
@@ -243,8 +299,28 @@ def bench_surrogate_share(N: int = 50) -> dict:
     return out
 
 
+def bench_per_iteration(name: str, sizes=(25, 50, 100, 200)) -> dict:
+    """Ours only, N = 25 ... 200: cost per fine-mesh iteration, split into evaluations and
+    the rest (linear algebra, IPOPT), against N (linear would keep ``per_iter_over_N``)."""
+    problem, prep, ocp, guess = problem_setup(name)
+    out = {"case": f"ocp_per_iteration_{name}"}
+    for N in sizes:
+        r = solve_ours(ocp, guess, problem, N)
+        it = max(r["ours_fine_iterations"], 1)
+        out.update({f"N{N}_status": r["ours_status"], f"N{N}_iterations": r["ours_iterations"],
+                    f"N{N}_fine_iterations": r["ours_fine_iterations"], f"N{N}_solve_s": r["ours_solve_s"],
+                    f"N{N}_per_iter_ms": r["ours_per_iter_ms"], f"N{N}_fn_per_iter_ms": 1e3 * r["ours_fn_s"] / it,
+                    f"N{N}_rest_per_iter_ms": 1e3 * r["ours_rest_s"] / it, f"N{N}_tf_s": r["ours_tf_s"]})
+    n0 = sizes[0]
+    for N in sizes:
+        out[f"N{N}_per_iter_over_N{n0}"] = out[f"N{N}_per_iter_ms"] / out[f"N{n0}_per_iter_ms"]
+    return out
+
+
 def bench_cases() -> dict:
     """name -> zero-argument callable returning a flat dict (see :mod:`cyclo_ocp.bench`)."""
     cases = {f"ocp_{p}_N{n}": partial(bench_ocp, p, n) for p in PROBLEMS for n in SIZES}
     cases["ocp_surrogate_share"] = bench_surrogate_share
+    for p in PROBLEMS:
+        cases[f"ocp_per_iteration_{p}"] = partial(bench_per_iteration, p)
     return cases

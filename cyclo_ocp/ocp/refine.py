@@ -295,7 +295,8 @@ def solve_with_refinement(ocp: OCP, method: DirectCollocation, guess=None, tol: 
         sol = method.solve(ocp, guess if sol is None else sol)
         entry = dict(round=r, intervals=sol.n_intervals, tf=sol.tf, objective=sol.objective,
                      iterations=sol.iterations, status=sol.status, solve_time_s=sol.solve_time,
-                     build_time_s=sol.build_time, jit_compile_s=sol.jit_compile_time)
+                     build_time_s=sol.build_time, jit_compile_s=sol.jit_compile_time,
+                     coarse_iterations=sol.coarse_iterations)
         err = None
         if accept is not None:
             verdict = accept(sol) if sol.success else {"passed": False, "message": "not solved"}

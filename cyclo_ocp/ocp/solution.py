@@ -105,6 +105,10 @@ class Solution:
     build_time, jit_compile_time : float
         Seconds to build the NLP (transcription, derivatives, solver), and the part of it
         spent generating and compiling C code (0 with the VM; small once cached).
+    coarse_iterations, coarse_solve_time : int, float
+        IPOPT iterations and seconds of the coarse-mesh solve this one started from
+        (``DirectCollocation.coarse_intervals``; 0 when none); the time is part of
+        ``solve_time``, the iterations are not part of ``iterations``.
 
     Look-ups by name: :meth:`state`, :meth:`control`, :meth:`param`; any expression of
     the optimum: :meth:`value`.
@@ -134,6 +138,8 @@ class Solution:
     signature: str = ""
     build_time: float = 0.0
     jit_compile_time: float = 0.0
+    coarse_iterations: int = 0
+    coarse_solve_time: float = 0.0
     state_names: list = field(default_factory=list)
     control_names: list = field(default_factory=list)
     p: np.ndarray | None = None

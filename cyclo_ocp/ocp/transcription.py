@@ -131,6 +131,14 @@ class DirectCollocation:
     jit_flags : tuple of str, optional
         Compiler flags (default :data:`cyclo_ocp.ocp.jit.OCP_JIT_FLAGS`, ``-O0``: builds
         in seconds; ``('-O1',)`` evaluates faster after a longer first build).
+    coarse_intervals : int, optional
+        Solve first on this many uniform intervals and start from that optimum
+        (interpolated by its collocation polynomials) when the guess is not a
+        :class:`Solution` and the mesh is finer. The coarse NLP is built once and reused;
+        its iterations and time are reported in ``Solution.coarse_iterations`` and
+        ``coarse_solve_time`` (and included in ``solve_time``). A failed coarse solve
+        falls back to the original guess. Measured on the shipped U-turn and heave at
+        N = 50 (``docs/speed.md``): 4-13x fewer fine-mesh iterations.
     threads : int
         Evaluate the per-point functions with this many threads (CasADi ``map`` with
         ``'thread'``); 1 = serial.
@@ -159,6 +167,7 @@ class DirectCollocation:
     derivatives: str = "structured"
     jit: bool | str = "auto"
     jit_flags: tuple | None = None
+    coarse_intervals: int | None = None
     threads: int = 1
     control_degree: int | None = None
 
@@ -720,6 +729,12 @@ class CollocationNLP:
         -------
         Solution
         """
+        coarse = self._coarse_start(guess, params, x0)
+        if coarse is not None:
+            sol = self.solve(coarse, params, x0, warm_start)
+            sol.coarse_iterations, sol.coarse_solve_time = coarse.iterations, coarse.solve_time
+            sol.solve_time += coarse.solve_time
+            return sol
         pvals = self.ocp.params.copy() if params is None else _vec(params, self.npar, 0.0, "params")
         lbx, ubx = self.lbx.copy(), self.ubx.copy()
         if x0 is not None:
@@ -746,6 +761,18 @@ class CollocationNLP:
             self._callback.iteration = 0
         res = solver(**args)
         return self._make_solution(res, solver.stats(), pvals, obj_scale)
+
+    def _coarse_start(self, guess, params, x0) -> Solution | None:
+        """The coarse-mesh optimum to start from (see ``coarse_intervals``), or None."""
+        nc = self.method.coarse_intervals
+        if not nc or isinstance(guess, Solution) or int(nc) >= self.N:
+            return None
+        if getattr(self, "_coarse_nlp", None) is None:
+            self._coarse_nlp = CollocationNLP(self.ocp, replace(self.method, mesh=uniform_mesh(int(nc)),
+                                                                intervals=int(nc), coarse_intervals=None,
+                                                                progress=None))
+        pre = self._coarse_nlp.solve(guess, params, x0)
+        return pre if pre.success else None
 
     def _auto_objective_scale(self, w0, pfix) -> float:
         """|J| at the initial guess, clipped to [1e-2, 1e6] (1 when the guess gives ~0)."""

@@ -126,6 +126,8 @@ class MeshSection(_Strict):
         description="collocation points: Legendre-Gauss-Radau, Legendre-Gauss, or Hermite-Simpson")
     degree: int = Field(3, ge=1, le=9, description="collocation polynomial degree (Radau/Legendre)")
     intervals: int = Field(50, ge=2, le=2000, description="number of mesh intervals of the first round")
+    coarse_intervals: int | None = Field(10, ge=2, le=2000, description="first solve on this many intervals and "
+                                         "start the first round from its optimum (fewer iterations); null: off")
     controls: Literal["constant", "continuous"] = Field("constant",
         description="one value per interval (constant) or a polynomial through the control nodes (continuous)")
     expand: bool = Field(True, description="derivatives: casadi only: expand the NLP to SX")

@@ -64,7 +64,8 @@ class SolveResult:
 
     @property
     def iterations(self) -> int:
-        return int(sum(r["iterations"] for r in self.rounds))
+        """IPOPT iterations of every round, the coarse-mesh start included."""
+        return int(sum(r["iterations"] + (r.get("coarse_iterations") or 0) for r in self.rounds))
 
     @property
     def solve_time_s(self) -> float:
@@ -115,8 +116,8 @@ def build_ocp(problem: Problem, prep: Prepared, where: str):
 def method_for(problem: Problem, progress=None) -> DirectCollocation:
     m = problem.ocp.mesh
     return DirectCollocation(intervals=m.intervals, scheme=m.scheme, degree=m.degree, controls=m.controls,
-                             expand=m.expand, derivatives=m.derivatives, jit=m.jit, quiet=True, progress=progress,
-                             ipopt_options=dict(problem.ocp.ipopt) or None)
+                             coarse_intervals=m.coarse_intervals, expand=m.expand, derivatives=m.derivatives,
+                             jit=m.jit, quiet=True, progress=progress, ipopt_options=dict(problem.ocp.ipopt) or None)
 
 
 def vehicle_controls(sol: Solution, amap, t) -> np.ndarray:
@@ -228,7 +229,7 @@ def solve_problem(problem: Problem, where: str = "", quiet: bool = True) -> Solv
     status = status_of_solve(sol.success, sol.status, bool(ver.get("passed")))
     message = sol.status + (f"; {ver['message']}" if ver.get("message") else "")
     rounds = [{k: e.get(k) for k in ("round", "intervals", "status", "iterations", "solve_time_s", "build_time_s",
-                                     "jit_compile_s", "objective",
+                                     "jit_compile_s", "coarse_iterations", "objective",
                                      "tf", "passed", "max_position_error_m", "max_attitude_error_deg",
                                      "terminal_violation")} for e in res.history]
     for r in rounds:
