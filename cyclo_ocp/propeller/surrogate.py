@@ -244,6 +244,92 @@ class CPSurrogate:
             out.append(acc)
         return tuple(out)
 
+    def _weighted_hessian_casadi(self, y, gbar):
+        """sum_k gbar_k d2 G_k / dy2 (3x3 SX), written out instead of AD.
+
+        G_k = sum_j sigma^m P_kj(n) with x = y / vscale, sigma = sqrt(|x|^2 + e2) and
+        n = x / sigma. Each term's first and second derivatives in n are monomials already
+        in the cache (exponents lowered by one or two), so per (component, radial power)
+        group the value, gradient and Hessian in n are ten dot products over the shared
+        monomials; the chain rule to x uses d sigma = n, d2 sigma = (I - n n') / sigma,
+        dn = (I - n n') / sigma and sum_i a_i d2 n_i = -(a n' + n a' + (a.n)(I - 3 n n'))
+        / sigma^2. About a third of the instructions of CasADi's forward-over-reverse
+        Hessian of the same expression.
+        """
+        import casadi as ca
+        vs = self.vscale
+        x = [y[0] / vs, y[1] / vs, y[2] / vs]
+        e2 = (self.eps / vs) ** 2
+        sigma = ca.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + e2)
+        inv = 1.0 / sigma
+        n = [xi * inv for xi in x]
+        allt = [t for c in COMPONENTS for t in self.terms[c]]
+        pw = [_powers(n[i], max(t[i] for t in allt)) for i in range(3)]
+        cache: dict = {}
+
+        def mono(e):
+            if e not in cache:
+                f = [pw[i][e[i]] for i in range(3) if e[i]]
+                v = 1.0
+                for fi in f:
+                    v = fi if isinstance(v, float) else v * fi
+                cache[e] = v
+            return cache[e]
+
+        rad: dict = {0: 1.0, 1: sigma, -1: inv}
+
+        def radial(k: int):
+            if k not in rad:
+                rad[k] = radial(k - 1) * sigma if k > 0 else radial(k + 1) * inv
+            return rad[k]
+
+        pairs = [(0, 0), (1, 0), (2, 0), (1, 1), (2, 1), (2, 2)]
+        F_s = F_ss = 0.0
+        F_n, F_sn, F_nn = [0.0] * 3, [0.0] * 3, [0.0] * 6
+        for k, comp in enumerate(COMPONENTS):
+            groups: dict = {}
+            for ck, (a, b, c, j) in zip(self.coef[comp], self.terms[comp]):
+                ck = float(ck)
+                if ck == 0.0:
+                    continue
+                e = (a, b, c)
+                acc = groups.setdefault(j, [0.0] * 10)
+                acc[0] = acc[0] + ck * mono(e)
+                for i in range(3):
+                    if e[i]:
+                        d = list(e)
+                        d[i] -= 1
+                        acc[1 + i] = acc[1 + i] + ck * e[i] * mono(tuple(d))
+                for q, (i, l) in enumerate(pairs):
+                    d = list(e)
+                    d[i] -= 1
+                    coef = e[i]
+                    coef *= d[l]
+                    d[l] -= 1
+                    if coef:
+                        acc[4 + q] = acc[4 + q] + ck * coef * mono(tuple(d))
+            for j, acc in sorted(groups.items()):
+                m = _BASE_POWER[comp] + j
+                w0, w1, w2 = gbar[k] * radial(m), gbar[k] * m * radial(m - 1), gbar[k] * m * (m - 1) * radial(m - 2)
+                F_s = F_s + w1 * acc[0]
+                F_ss = F_ss + w2 * acc[0]
+                for i in range(3):
+                    F_n[i] = F_n[i] + w0 * acc[1 + i]
+                    F_sn[i] = F_sn[i] + w1 * acc[1 + i]
+                for q in range(6):
+                    F_nn[q] = F_nn[q] + w0 * acc[4 + q]
+        nv = ca.vertcat(*n)
+        a, b = ca.vertcat(*F_n), ca.vertcat(*F_sn)
+        Hnn = ca.vertcat(ca.horzcat(F_nn[0], F_nn[1], F_nn[2]), ca.horzcat(F_nn[1], F_nn[3], F_nn[4]),
+                         ca.horzcat(F_nn[2], F_nn[4], F_nn[5]))
+        P = ca.SX.eye(3) - nv @ nv.T
+        Dn = P * inv
+        Db = Dn @ b
+        an = ca.dot(a, nv)
+        H = (F_ss * (nv @ nv.T) + F_s * inv * P + Dn @ Hnn @ Dn + nv @ Db.T + Db @ nv.T
+             - (a @ nv.T + nv @ a.T + an * (ca.SX.eye(3) - 3 * (nv @ nv.T))) * inv * inv)
+        return H / (vs * vs)
+
     # ---------------------------------------------------------------- numpy
     def numpy_eval(self, omega, phase, vx, vz):
         """Vectorised evaluation: arrays (fx N, fz N, power W), broadcast over the inputs."""
@@ -404,7 +490,7 @@ def _build_structured(sur: "CPSurrogate") -> dict:
     J = ca.vertcat(*[ca.gradient(g[k], ys).T for k in range(3)])  # one reverse sweep per component
     gj = ca.Function(f"cp_gj_{tag}", [ys], [g, J], ["y"], ["g", "J"], {"cse": True})
     gb = ca.SX.sym("gbar", 3)
-    W = ca.hessian(ca.dot(gb, g), ys)[0]
+    W = sur._weighted_hessian_casadi(ys, gb)  # written out (a third of the AD instructions)
     wfun = ca.Function(f"cp_w_{tag}", [ys, gb], [_pack_sym(W)], ["y", "gbar"], ["w"], {"cse": True})
 
     def E(n):  # structurally empty input: CasADi passes nothing for it
