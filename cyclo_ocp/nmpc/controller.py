@@ -147,7 +147,13 @@ class NMPC:
         start[self.starts] = True
         oct_keep = np.repeat(start, 2 * self.m.n_cp)
         rate_keep = np.repeat(start, nu)
-        self.row_keep = np.concatenate([oct_keep, rate_keep, np.ones(self.n_soft, bool)])
+        # the soft tilt rows at the end of the first interval of each block and of the horizon
+        soft_at = start.copy()
+        soft_at[-1] = True
+        if not self.blocked:
+            soft_at[:] = True
+        self.soft_keep = np.repeat(soft_at, 4)
+        self.row_keep = np.concatenate([oct_keep, rate_keep, self.soft_keep])
         self.nzv = nb * nu + self.n_slack
         self.ncv = int(self.row_keep.sum())
 
@@ -333,7 +339,7 @@ class NMPC:
         # infeasible rate/box combinations (after a fault or a fallback) are relaxed to the box
         lba = np.minimum(lba, uba)
         keep = self.row_keep
-        A = np.vstack([self.A_fixed_v, p["As"]])
+        A = np.vstack([self.A_fixed_v, p["As"][self.soft_keep]])
         lba, uba = lba[keep], uba[keep]
         t0 = time.perf_counter()
         sol = self.qp(h=p["H"], g=g, a=A, lba=lba, uba=uba, lbx=lbx, ubx=ubx)

@@ -45,6 +45,9 @@ class PredictionSettings:
     substeps: int = 1            # integration steps per sample
     speed_eps: float = 0.05      # rad/s: regularisation of |(a, b)| at zero speed
     jit: bool = True             # compile the model Jacobian with gcc (cached on disk)
+    sensitivities: str = "rk4"   # "rk4": chained through every RK4 stage; "frozen": the Jacobian at the
+    #                              interval's start only, propagated by the 4th-order Taylor series of
+    #                              the linearised flow (one model Jacobian per interval instead of four)
 
 
 def wave_force_body(mass_matrix_added: np.ndarray, rho_volume: float, x, accel_ned):
@@ -74,6 +77,7 @@ class PredictionModel:
     other_slots: list[tuple[int, int]] = field(default_factory=list)  # (uc index, vehicle index)
     fj: ca.Function = field(default=None, repr=False)     # (x, uc, p) -> (xdot, A, B, P, dP/dx, dP/du)
     f: ca.Function = field(default=None, repr=False)      # (x, uc, p) -> xdot
+    f_fast: ca.Function = field(default=None, repr=False)  # the same, compiled where possible (MX use only)
     power: ca.Function = field(default=None, repr=False)  # (x, uc, p) -> total shaft power (W)
     step: ca.Function = field(default=None, repr=False)   # (x, uc, p) -> x_next
     compiled: bool = False
@@ -215,11 +219,12 @@ def build_prediction(vehicle: VehicleModel, dt: float, settings: PredictionSetti
                      ["x", "uc", "p"], ["xdot", "A", "B", "power", "dPdx", "dPdu"])
     pm.f = ca.Function("mpc_f", [x, uc, p], [xdot], ["x", "uc", "p"], ["xdot"])
     pm.power = ca.Function("mpc_power", [x, uc, p], [pw], ["x", "uc", "p"], ["power"])
+    pm.f_fast = pm.f
     if settings.jit:
-        from ..ocp.jit import maybe_jit
-        fj_c = maybe_jit(fj)
+        from ..ocp.jit import jit_many
+        fj_c, f_c = jit_many([fj, pm.f])
         pm.compiled = fj_c is not fj
-        fj = fj_c
+        fj, pm.f_fast = fj_c, f_c
     pm.fj = fj
     pm.step = _discrete_step(pm)
     return pm
@@ -257,6 +262,29 @@ def _stage_lin(pm: PredictionModel) -> ca.Function:
     du = ca.horzcat(ca.MX(pm.nu, NX), ca.MX(ca.DM.eye(pm.nu)))
     xk = x
     _, _, _, pw0, pdx0, pdu0 = pm.fj(x, uc, p)
+    if pm.settings.sensitivities == "frozen" and pm.settings.integrator != "euler":
+        # x_next by RK4 (exact gaps); its sensitivities from the Jacobian at the interval's start:
+        # Phi = sum_j (h A)^j / j!, Gamma = h sum_j (h A)^j / (j + 1)! B, j = 0..4 (the RK4 step of
+        # the linearised system; an inexact-Jacobian real-time iteration, Bock et al. 2007)
+        _, A1, B1, _, _, _ = pm.fj(x, uc, p)
+        hA = h * A1
+        term, Phi, Psi = I_x, I_x, I_x
+        for j in range(1, 5):
+            term = term @ hA / j
+            Phi = Phi + term
+            if j < 4:
+                Psi = Psi + term / (j + 1)
+        Gam = h * Psi @ B1
+        dxs, dus = I_x, ca.MX(NX, pm.nu)
+        f = pm.f_fast
+        for _ in range(n):
+            k1 = f(xk, uc, p)
+            k2 = f(xk + h / 2 * k1, uc, p)
+            k3 = f(xk + h / 2 * k2, uc, p)
+            k4 = f(xk + h * k3, uc, p)
+            xk = xk + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            dxs, dus = Phi @ dxs, Phi @ dus + Gam
+        return ca.Function("mpc_stage_lin", [x, uc, p], [xk, dxs, dus, pw0, pdx0, pdu0])
     for _ in range(n):
         if pm.settings.integrator == "euler":
             k1, A1, B1, _, _, _ = pm.fj(xk, uc, p)

@@ -188,7 +188,7 @@ def build_loop(problem: Problem, where: str, progress_note=None) -> LoopParts:
     seed = sec.seed
     dt = sec.sample_time_s
     s = mpc_settings(sec)
-    pm = build_prediction(vehicle, dt, PredictionSettings(jit=sec.jit))
+    pm = build_prediction(vehicle, dt, PredictionSettings(jit=sec.jit, sensitivities=sec.sensitivities))
     reference = _reference(problem, sec, pm, where)
     wv = sec.waves
     waves = WaveField(WaveSettings(kind=wv.kind, significant_height_m=wv.hs_m, peak_period_s=wv.tp_s,

@@ -391,6 +391,9 @@ class MPCSection(_Strict):
     targets: MPCTargets = Field(default_factory=MPCTargets, description="accepted errors, checked in summary.json")
     jit: bool = Field(True, description="compile the model Jacobian with gcc (cached on disk; falls back to "
                       "CasADi's virtual machine without a compiler)")
+    sensitivities: Literal["rk4", "frozen"] = Field("rk4", description="stage sensitivities: through every RK4 "
+        "stage, or from the model Jacobian at each interval's start (4th-order Taylor series of the linearised "
+        "flow; gaps stay exact)")
 
 
 class Problem(_Strict):
