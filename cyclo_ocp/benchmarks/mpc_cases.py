@@ -7,7 +7,8 @@ with per-CP Cartesian controls, the estimated current as a parameter), the same 
 sample time, quadratic cost and control bounds, set up as its documentation shows
 (``do_mpc.model.Model``, ``do_mpc.controller.MPC`` with its default orthogonal collocation
 and IPOPT), stepped on the same plant from the same start. The ratio of the medians is the
-figure. Without do-mpc (``pip install do-mpc``, the ``peers`` extra) the peer half is
+figure. The same 30 s with the frozen-Jacobian sensitivities are reported as ``frozen_*``.
+Without do-mpc (``pip install do-mpc``, the ``peers`` extra) the peer half is
 skipped with a message.
 """
 
@@ -22,11 +23,11 @@ ROOT = Path(__file__).resolve().parents[2]
 PROBLEM = ROOT / "problems" / "station_keeping.yaml"
 
 
-def _ours(duration_s: float):
+def _ours(duration_s: float, sets=()):
     from ..nmpc import loop, scenario
     from ..spec.loading import load_problem
 
-    problem = load_problem(PROBLEM, [f"mpc.duration_s={duration_s}", "mpc.settling_s=0"])
+    problem = load_problem(PROBLEM, [f"mpc.duration_s={duration_s}", "mpc.settling_s=0", *sets])
     parts = scenario.build_loop(problem, str(PROBLEM))
     res = scenario.run_parts(parts)
     st = res.solve_s[1:] * 1e3          # the first step carries one-off warm-up
@@ -98,6 +99,8 @@ def _do_mpc(parts, steps: int) -> dict:
 def bench_mpc_station_keeping(duration_s: float = 30.0, peer_steps: int = 6) -> dict:
     parts, _, out = _ours(duration_s)
     out["case"] = "mpc_station_keeping_N20_dt0.25"
+    _, _, frozen = _ours(duration_s, ["mpc.sensitivities=frozen"])
+    out.update({"frozen_" + k: v for k, v in frozen.items() if k.startswith("nmpc_step")})
     peer = _do_mpc(parts, peer_steps)
     out.update(peer)
     if "do_mpc_step_median_ms" in peer:
