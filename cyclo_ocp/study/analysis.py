@@ -9,7 +9,8 @@ import numpy as np
 OK_STATUSES = ("optimal", "done")
 
 
-def _num(v):
+def number_or_none(v):
+    """A table cell as a finite float, else None (blank, text, NaN)."""
     try:
         f = float(v)
     except (TypeError, ValueError):
@@ -25,7 +26,7 @@ def series(rows: list[dict], axis: str, column: str, where: dict | None = None) 
             continue
         if where and any(r.get(k) != v for k, v in where.items()):
             continue
-        x, y = _num(r.get(axis)), _num(r.get(column))
+        x, y = number_or_none(r.get(axis)), number_or_none(r.get(column))
         if x is not None and y is not None:
             pts.append((x, y))
     pts.sort()
@@ -90,15 +91,15 @@ def front_table(rows: list[dict], x: str, y: str, references: list[dict] | None 
     for r in rows:
         if r.get("role", "point") != "point" or r.get("status") not in OK_STATUSES:
             continue
-        px, py = _num(r.get(x)), _num(r.get(y))
+        px, py = number_or_none(r.get(x)), number_or_none(r.get(y))
         if px is not None and py is not None:
             pts.append({"point": r.get("point"), "x": px, "y": py})
     idx = pareto_front([(p["x"], p["y"]) for p in pts])
     refs = []
     for ref in references or []:
         r = ref["row"]
-        refs.append({"label": ref["label"], "status": r.get("status"), "x": _num(r.get(ref["x"])),
-                     "y": _num(r.get(ref["y"])), "x_column": ref["x"], "y_column": ref["y"]})
+        refs.append({"label": ref["label"], "status": r.get("status"), "x": number_or_none(r.get(ref["x"])),
+                     "y": number_or_none(r.get(ref["y"])), "x_column": ref["x"], "y_column": ref["y"]})
     # a reference the swept front beats in both coordinates is dominated
     front_pts = [(pts[i]["x"], pts[i]["y"]) for i in idx]
     for ref in refs:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import re
 from pathlib import Path
 
@@ -11,18 +10,10 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from .analysis import OK_STATUSES, series  # noqa: E402
+from .analysis import OK_STATUSES, number_or_none, series  # noqa: E402
 
 HEADLINE = ("objective", "final_time_s", "energy_Wh", "figures.time_s", "figures.energy_Wh", "figures.area_m2",
             "figures.advance_m", "solve_time_s", "iterations")
-
-
-def _num(v):
-    try:
-        f = float(v)
-    except (TypeError, ValueError):
-        return None
-    return f if math.isfinite(f) else None
 
 
 def label_of(key: str) -> str:
@@ -41,7 +32,7 @@ def _safe(name: str) -> str:
 
 def numeric_axes(rows: list[dict], axis_keys: list[str]) -> list[str]:
     return [k for k in axis_keys if k != "base" and
-            all(_num(r.get(k)) is not None for r in rows if r.get("role", "point") == "point")]
+            all(number_or_none(r.get(k)) is not None for r in rows if r.get("role", "point") == "point")]
 
 
 def plot_figures(rows: list[dict], axis_keys: list[str], figures: list[str], out_dir: Path) -> list[str]:
@@ -60,7 +51,7 @@ def plot_figures(rows: list[dict], axis_keys: list[str], figures: list[str], out
             groups.append(g)
     written = []
     for fig_key in figures:
-        if not any(_num(r.get(fig_key)) is not None for r in pts):
+        if not any(number_or_none(r.get(fig_key)) is not None for r in pts):
             continue
         fig, ax = plt.subplots(figsize=(6.4, 4.0))
         for g in groups:
@@ -68,7 +59,7 @@ def plot_figures(rows: list[dict], axis_keys: list[str], figures: list[str], out
             x, y = series(pts, x_key, fig_key, where)
             text = ", ".join(f"{v}" if k == "base" else f"{k}={v}" for k, v in g) or fig_key
             line, = ax.plot(x, y, "o-", label=text)
-            bad = [_num(r.get(x_key)) for r in pts if all(r.get(k) == v for k, v in where.items())
+            bad = [number_or_none(r.get(x_key)) for r in pts if all(r.get(k) == v for k, v in where.items())
                    and r.get("status") not in OK_STATUSES]
             if bad:
                 ax.plot(bad, [0] * len(bad), "x", color=line.get_color(), transform=ax.get_xaxis_transform(),
