@@ -15,13 +15,14 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _problem(tmp_path, mpc: dict, current=(0.0, 0.0, 0.0), position=(0.0, 0.0, 10.0), euler=(0.0, 0.0, 0.0),
-             name="t"):
+             name="t", **extra):
     from cyclo_ocp.spec.loading import load_problem
 
     data = {"name": name, "vehicle": {"name": "explorer_cp"},
             "environment": {"current_m_s": list(current)},
             "initial": {"position_m": list(position), "euler_deg": list(euler)},
-            "mpc": {"hold_position_m": [0.0, 0.0, 10.0], "horizon_intervals": 10, "sample_time_s": 0.5, **mpc}}
+            "mpc": {"hold_position_m": [0.0, 0.0, 10.0], "horizon_intervals": 10, "sample_time_s": 0.5, **mpc},
+            **extra}
     path = tmp_path / f"{name}.yaml"
     path.write_text(yaml.safe_dump(data))
     return load_problem(path, [])
@@ -201,3 +202,28 @@ def test_bad_mpc_values_name_the_key(tmp_path):
         with pytest.raises(ProblemError) as exc:
             scenario.build_loop(p, "f.yaml")
         assert exc.value.key == key
+
+
+HOVER = {"condition": "hover", "fixed_controls": {"screw_rpm": 0.0}, "cp_bias_rpm": 80.0,
+         "integral_states": ["depth_m", "heading_deg"], "sample_time_s": 0.5,
+         "design_states": ["x_m", "depth_m", "roll_deg", "pitch_deg", "heading_deg", "u_m_s", "v_m_s", "w_m_s",
+                           "p_deg_s", "q_deg_s", "r_deg_s"]}
+
+
+def test_lqr_in_the_same_loop_and_as_the_second_fallback(tmp_path):
+    """mpc.controller: lqr flies the linear design's LQR (with allocation) on the same plant;
+    with an NMPC, failures outlasting the shifted plan fall back to that LQR."""
+    from cyclo_ocp.nmpc.loop import errors
+
+    p = _problem(tmp_path, {"controller": "lqr", "duration_s": 12.0, "settling_s": 0.0, **EXACT},
+                 position=(0.4, 0.0, 10.2), name="lqr", linear=HOVER)
+    parts, res = _fly(p)
+    assert type(parts.controller).__name__ == "LQRAdapter"
+    assert res.message == "" and res.solver_failures == 0 and len(res.u) == 24
+    e = errors(res)
+    assert e["position"][-1] < 0.5 * e["position"][0]
+    p = _problem(tmp_path, {"duration_s": 5.0, "settling_s": 0.0, "horizon_intervals": 4, **EXACT},
+                 position=(0.3, 0.0, 10.0), name="fb", linear=HOVER)
+    _, res = _fly(p, forced_failures=tuple(range(2, 8)))
+    assert res.fallbacks == {"shifted_plan": 3, "linear": 3, "safe_hold": 0}
+    assert list(res.status[5:8]) == [2, 2, 2]

@@ -1,9 +1,9 @@
 """What the loop applies when the NMPC step fails: shifted plan, then LQR, then a safe hold.
 
 1. the shifted previous plan (its next control), for as long as the plan lasts;
-2. the linear controller of :mod:`cyclo_ocp.linear` when that package is importable and
-   offers one (an object with ``sample_time_s`` and ``control(t, x_hat, reference) -> u``,
-   vehicle channels in SI);
+2. the LQR of the problem's ``linear`` section when it has one
+   (:func:`cyclo_ocp.linear.problem.controller_from_problem`: an object with
+   ``control(t, x_hat, reference) -> u``, vehicle channels in SI);
 3. a safe hold: every control at zero (CPs stopped, planes neutral, screw stopped).
 
 Every use is counted by kind; the loop never raises out of a fallback.
@@ -14,22 +14,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-
-
-def find_linear_controller(model, reference_state):
-    """The linear-design issue's controller for this vehicle and hold point, if it exists."""
-    try:
-        from .. import linear  # noqa: F401  (optional sibling package, being written elsewhere)
-    except ImportError:
-        return None
-    factory = getattr(linear, "station_keeping_controller", None) or getattr(linear, "controller_for", None)
-    if factory is None:
-        return None
-    try:
-        ctrl = factory(model, reference_state)
-    except Exception:  # noqa: BLE001  (a failing optional design must not stop the loop)
-        return None
-    return ctrl if hasattr(ctrl, "control") else None
 
 
 @dataclass

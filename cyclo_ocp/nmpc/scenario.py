@@ -55,6 +55,9 @@ def check_section(problem: Problem, where: str):
                                                      f"({sec.duration_s:g} s)")
     if sec.controller == "lqr" and problem.linear is None:
         raise ProblemError(where, "mpc.controller", "lqr needs the problem's 'linear' section (the trim and design)")
+    if sec.controller == "lqr" and abs(problem.linear.sample_time_s - sec.sample_time_s) > 1e-12:
+        raise ProblemError(where, "linear.sample_time_s", f"{problem.linear.sample_time_s:g} s: the discrete LQR "
+                                                          f"must run at mpc.sample_time_s ({sec.sample_time_s:g} s)")
     if sec.track_solution is not None:
         path = Path(sec.track_solution)
         if not path.is_file():
