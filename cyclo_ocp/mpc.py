@@ -86,7 +86,8 @@ def result_line(name: str, s: dict, target, quiet: bool) -> str:
     if quiet:
         return line
     f = cli.fmt
-    parts = [f"position RMS {f(s.get('position_error_rms_m'), 'm', 3)} (max {f(s.get('position_error_max_m'), 'm', 3)})",
+    parts = [f"position RMS {f(s.get('position_error_rms_m'), 'm', 3)} "
+             f"(max {f(s.get('position_error_max_m'), 'm', 3)})",
              f"depth RMS {f(s.get('depth_error_rms_m'), 'm', 3)}",
              f"heading RMS {f(s.get('heading_error_rms_deg'), 'deg', 3)}",
              f"energy {f(s.get('energy_Wh'), 'Wh', 3)}",

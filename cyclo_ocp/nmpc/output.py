@@ -28,7 +28,9 @@ def write_trajectory(path: Path, res: LoopResult, vehicle) -> None:
     The last row (the final state) has no control applied after it: those columns are empty.
     """
     n = len(res.u)
-    pad = lambda a: np.vstack([a, np.full((1, a.shape[1]), np.nan)]) if a.ndim == 2 else np.append(a, np.nan)  # noqa: E731
+    def pad(a):
+        return np.vstack([a, np.full((1, a.shape[1]), np.nan)]) if a.ndim == 2 else np.append(a, np.nan)
+
     P = res.power
     cols = [res.t[:, None], res.x, pad(res.u), pad(P), pad(P.sum(axis=1)[:, None]), pad(res.current),
             pad(res.wave_v), pad(res.wave_a), pad(res.x_hat), pad(res.current_hat), res.x_ref[:, :6],
