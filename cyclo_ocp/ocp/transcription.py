@@ -535,6 +535,7 @@ class CollocationNLP:
         jac_fn = ca.Function("nlp_jac_assembly", [w, P, *Phis, *Jsyms], [G[1:], jac])
         mu_fn = ca.Function("nlp_multipliers", [w, P, lam_f, lam_g], [*mus, *nus])
         hess_fn = ca.Function("nlp_hess_assembly", [w, P, lam_f, lam_g, *Phis, *Hsyms, *Vsyms], [ca.triu(hess)])
+        self._assembly = {"jac": jac_fn, "mu": mu_fn, "hess": hess_fn}
         # The objective sees the points only through the Lagrange integrand: give it its
         # own small point function so that f and grad f do not evaluate the dynamics.
         L_point = self._point_function("phi_lagrange", [self._L] if o["nL"] else [])
