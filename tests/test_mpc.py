@@ -227,3 +227,30 @@ def test_lqr_in_the_same_loop_and_as_the_second_fallback(tmp_path):
     _, res = _fly(p, forced_failures=tuple(range(2, 8)))
     assert res.fallbacks == {"shifted_plan": 3, "linear": 3, "safe_hold": 0}
     assert list(res.status[5:8]) == [2, 2, 2]
+
+
+def test_a_failing_run_exits_1_and_writes_what_it_flew(tmp_path, monkeypatch):
+    import json
+
+    from cyclo_ocp import mpc
+    from cyclo_ocp.nmpc import plant as plant_mod
+
+    path = tmp_path / "f.yaml"
+    path.write_text(yaml.safe_dump({"name": "f", "vehicle": {"name": "explorer_cp"},
+                                    "initial": {"position_m": [0.2, 0.0, 10.0]},
+                                    "mpc": {"duration_s": 4.0, "settling_s": 0.0, "horizon_intervals": 4,
+                                            "sample_time_s": 0.5}}))
+    original = plant_mod.Plant.step
+
+    def failing(self, x, u, current, t0):
+        if t0 >= 1.0:
+            raise RuntimeError("CVODES: too much work (forced by the test)")
+        return original(self, x, u, current, t0)
+
+    monkeypatch.setattr(plant_mod.Plant, "step", failing)
+    out = tmp_path / "out"
+    assert mpc.entry([str(path), "--out", str(out), "--quiet"]) == 1
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "failed" and "t = 1.00 s" in summary["message"]
+    rows = (out / "trajectory.csv").read_text().strip().splitlines()
+    assert len(rows) == 1 + 3      # header, the states at 0, 0.5 and 1.0 s
