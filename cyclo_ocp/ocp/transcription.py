@@ -509,8 +509,9 @@ class CollocationNLP:
             nr = len(r_idx)
             nu_sym = ca.SX.sym("nu", nphi, nr)
             Hp = ca.hessian(ca.dot(mu, phi), zs)[0]
-            Vp = ca.horzcat(*[ca.gradient(ca.dot(nu_sym[:, r], phi), zs) for r in range(nr)]) if nr \
-                else ca.SX(nz, 0)
+            # V = J' nu from the point Jacobian (forward mode): a reverse sweep per row would
+            # evaluate the model's second-order pieces again (the CP surrogate's W)
+            Vp = ca.mtimes(Jp.T, nu_sym) if nr else ca.SX(nz, 0)
             fJ = ca.Function(f"{name}_jac", [zs, pfs], [phi, Jp], {"cse": True})
             fH = ca.Function(f"{name}_hess", [zs, pfs, mu, nu_sym], [phi, Hp, Vp], {"cse": True})
             point_fns.append((fn, fJ, fH))
