@@ -198,6 +198,7 @@ class NMPC:
             D[k * nu:(k + 1) * nu, (k - 1) * nu:k * nu] = -np.eye(nu)
         self.D = D
         self.DT = D @ self.Tf[:N * nu, :len(self.starts) * nu]
+        self._H_const = None      # the effort and rate Hessians, built at the next preparation
 
     def initialise(self, x_hat: np.ndarray, u_guess: np.ndarray | None = None):
         """Start the plan at rest: states held at ``x_hat``, controls ``u_guess`` (Cartesian)."""
@@ -247,35 +248,34 @@ class NMPC:
         nb = len(self.starts)
         nV = nb * nu
         bo = self.block_of
-        G = np.zeros((N, NX, nV))
-        Gam = np.zeros((N, NX, NX))
-        c = np.zeros((N, NX))
-        for k in range(N):
-            if k == 0:
-                Gam[0] = A[0]
-                c[0] = gaps[0]
-            else:
-                w = (bo[k - 1] + 1) * nu                    # blocks reached so far
-                G[k, :, :w] = A[k] @ G[k - 1, :, :w]
-                Gam[k] = A[k] @ Gam[k - 1]
-                c[k] = A[k] @ c[k - 1] + gaps[k]
-            G[k, :, bo[k] * nu:(bo[k] + 1) * nu] += B[k]
+        # one array per stage, [G_k | Gam_k | c_k], so that each step of the recursion is one product
+        Z = np.zeros((N, NX, nV + NX + 1))
+        Z[0, :, nV:nV + NX] = A[0]
+        Z[0, :, -1] = gaps[0]
+        Z[0, :, 0:nu] = B[0]
+        for k in range(1, N):
+            Z[k] = A[k] @ Z[k - 1]
+            Z[k, :, -1] += gaps[k]
+            Z[k, :, bo[k] * nu:(bo[k] + 1) * nu] += B[k]
+        G, Gam, c = Z[:, :, :nV], Z[:, :, nV:nV + NX], Z[:, :, -1]
         rx, jx = self._state_residual(self.X[1:].copy(), Xref)
         Mx = (jx[:, :, None] * G).reshape(N * NX, nV)
         Mx0 = (jx[:, :, None] * Gam).reshape(N * NX, NX)
         r0x = (rx + jx * c).ravel()
         # power residuals at stages 0..N-1 (dx_0 is the initial-state deviation)
         sp = math.sqrt(self.s.w_power * self.s.sample_time_s) / 100.0
+        # P_k depends on x_k (stage k >= 1: the condensed prediction of stage k - 1) and u_k
         Mp = np.zeros((N, nV))
         Mp0 = np.zeros((N, NX))
         r0p = sp * pw.copy()
         Mp0[0] = sp * dPx[0]
+        if N > 1:
+            Zp = sp * np.einsum("ki,kij->kj", dPx[1:], Z[:-1])
+            Mp[1:] = Zp[:, :nV]
+            Mp0[1:] = Zp[:, nV:nV + NX]
+            r0p[1:] += Zp[:, -1]
         for k in range(N):
             Mp[k, bo[k] * nu:(bo[k] + 1) * nu] += sp * dPu[k]
-            if k > 0:
-                Mp[k] += sp * dPx[k] @ G[k - 1]
-                Mp0[k] = sp * dPx[k] @ Gam[k - 1]
-                r0p[k] += sp * dPx[k] @ c[k - 1]
         M = np.vstack([Mx, Mp])
         Md0 = np.vstack([Mx0, Mp0])
         r0 = np.concatenate([r0x, r0p])
@@ -288,15 +288,18 @@ class NMPC:
         Sr = np.tile(sr, N)
         Ubar = self.U.ravel()
         rr = Sr * (self.D @ Ubar - np.concatenate([self.u_prev, np.zeros((N - 1) * nu)]))
-        SrD = Sr[:, None] * self.DT
-        su2 = np.add.reduceat((Su**2).reshape(N, nu), self.starts, axis=0).ravel()
+        if getattr(self, "_H_const", None) is None:   # effort and rate Hessians: fixed by the settings
+            SrD = Sr[:, None] * self.DT
+            su2 = np.add.reduceat((Su**2).reshape(N, nu), self.starts, axis=0).ravel()
+            self._H_const = np.diag(su2) + SrD.T @ SrD
+            self._SrD_T = SrD.T.copy()
         g_u = np.add.reduceat((Su * ru).reshape(N, nu), self.starts, axis=0).ravel()
         nz = self.nzv
         H = np.zeros((nz, nz))
-        H[:nV, :nV] = M.T @ M + np.diag(su2) + SrD.T @ SrD
+        H[:nV, :nV] = M.T @ M + self._H_const
         H[nV:, nV:] = self.s.w_slack * np.eye(self.n_slack)
         g_fixed = np.zeros(nz)
-        g_fixed[:nV] = M.T @ r0 + g_u + SrD.T @ rr
+        g_fixed[:nV] = M.T @ r0 + g_u + self._SrD_T @ rr
         g_fixed[nV:] = self.s.w_slack_linear
         g_dx0 = np.zeros((nz, NX))
         g_dx0[:nV] = M.T @ Md0
