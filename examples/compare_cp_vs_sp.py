@@ -1,11 +1,12 @@
 """Solve the U-turn and the heave for both vehicles and compare them on one plot.
 
-    python examples/compare_cp_vs_sp.py [--out DIR]
+    python examples/compare_cp_vs_sp.py [--out DIR] [--intervals N]
 
 explorer_cp (four cycloidal propellers) against explorer_sp (screw and fins), each flying
 its own minimum-time optimum, verified by re-simulation. Writes compare.png and
 compare.md / compare.json (time, energy, area swept, surge advance) into DIR
-(default runs/compare).
+(default runs/compare). ``--intervals`` solves every problem on a mesh of N intervals
+instead of its own (still verified and refined until it passes).
 """
 
 from __future__ import annotations
@@ -27,9 +28,9 @@ ROOT = Path(__file__).resolve().parent.parent
 PAIRS = {"U-turn at 0.1 m/s": ("uturn.yaml", "uturn_sp.yaml"), "heave 7 -> 10 m": ("heave.yaml", "heave_sp.yaml")}
 
 
-def fly(name: str):
+def fly(name: str, intervals: int | None = None):
     path = ROOT / "problems" / name
-    problem = load_problem(path)
+    problem = load_problem(path, [f"ocp.mesh.intervals={intervals}"] if intervals else [])
     print(f"solving {name} ...", flush=True)
     res = solve_problem(problem, str(path))
     tr = res.trajectory
@@ -49,13 +50,14 @@ def fly(name: str):
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", type=Path, default=Path("runs") / "compare")
+    p.add_argument("--intervals", type=int, default=None, help="mesh intervals for every problem")
     args = p.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     rows, fig = [], plt.figure(figsize=(11, 5))
     for k, (label, pair) in enumerate(PAIRS.items()):
         ax = fig.add_subplot(1, 2, k + 1)
         for name, style in zip(pair, ("C2-", "C0--")):
-            row, tr = fly(name)
+            row, tr = fly(name, args.intervals)
             row["manoeuvre"] = label
             rows.append(row)
             if "heave" in label:

@@ -9,7 +9,8 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_compare_cp_vs_sp(tmp_path):
-    proc = subprocess.run([sys.executable, str(ROOT / "examples" / "compare_cp_vs_sp.py"), "--out", str(tmp_path)],
+    proc = subprocess.run([sys.executable, str(ROOT / "examples" / "compare_cp_vs_sp.py"), "--out", str(tmp_path),
+                           "--intervals", "24"],  # the shipped meshes are solved in tests/test_solve.py
                           capture_output=True, text=True, timeout=900)
     assert proc.returncode == 0, proc.stderr
     rows = {(r["manoeuvre"], r["vehicle"]): r for r in json.loads((tmp_path / "compare.json").read_text())}
