@@ -93,10 +93,12 @@ def _do_mpc(parts, steps: int) -> dict:
     ts = np.array(times) * 1e3
     return {"do_mpc_version": do_mpc.__version__, "do_mpc_setup_s": setup_s, "do_mpc_steps": steps,
             "do_mpc_step_median_ms": float(np.median(ts)), "do_mpc_step_max_ms": float(np.max(ts)),
+            "do_mpc_median_after_first_ms": float(np.median(ts[1:])) if ts.size > 1 else float("nan"),
+            "do_mpc_step_times_ms": " ".join(f"{v:.0f}" for v in ts),
             "do_mpc_statuses": ",".join(sorted(set(statuses)))}
 
 
-def bench_mpc_station_keeping(duration_s: float = 30.0, peer_steps: int = 6) -> dict:
+def bench_mpc_station_keeping(duration_s: float = 30.0, peer_steps: int = 10) -> dict:
     parts, _, out = _ours(duration_s)
     out["case"] = "mpc_station_keeping_N20_dt0.25"
     _, _, frozen = _ours(duration_s, ["mpc.sensitivities=frozen"])
@@ -105,6 +107,7 @@ def bench_mpc_station_keeping(duration_s: float = 30.0, peer_steps: int = 6) -> 
     out.update(peer)
     if "do_mpc_step_median_ms" in peer:
         out["speedup_over_do_mpc"] = peer["do_mpc_step_median_ms"] / out["nmpc_step_median_ms"]
+        out["speedup_over_do_mpc_after_first"] = peer["do_mpc_median_after_first_ms"] / out["nmpc_step_median_ms"]
         out["target_speedup"] = 500.0
     return out
 
