@@ -66,6 +66,10 @@ def main(args) -> int:
         summary["targets"] = scenario.target_checks(sec, m)
         summary["targets_met"] = all(v["met"] for v in summary["targets"].values()) if summary["targets"] else None
         summary["saturation"] = output.saturation(res, parts.vehicle, sec.settling_s)
+        # the controller predicts with the surrogate: how far the run took it outside its fit
+        summary["surrogate_envelope"] = output.envelope(res, parts.vehicle)
+        summary["surrogate_envelope_exceeded"] = bool(summary["surrogate_envelope"]
+                                                      and summary["surrogate_envelope"]["exceeded"])
         summary["fault"] = ({"cp": sec.fault.cp, "time_s": sec.fault.time_s, "told": sec.fault.told}
                             if sec.fault.cp else None)
         summary["plant_perturbation"] = {k: v for k, v in parts.plant.factors.items()}
@@ -78,6 +82,7 @@ def main(args) -> int:
     print(result_line(problem.name, summary, out.target, args.quiet))
     if status != "done":
         print(f"  {res.message}", file=sys.stderr)
+    cli.warn_envelope("cyclo_ocp.mpc", summary["surrogate_envelope"])
     return cli.EXIT_OK if status == "done" else cli.EXIT_FAILED
 
 

@@ -157,6 +157,11 @@ def test_hub_inflow_includes_rotation_and_current():
     x = np.zeros((1, 12))
     # a 0.3 m/s current from the south (flowing north) seen by a vehicle at rest heading north
     assert hub_inflow(x, (1.0, 0.56, 0.0), current=(0.3, 0.0, 0.0))[0] == pytest.approx(0.3)
+    # one current per sample (an MPC run: current plus wave orbital velocity), heading east
+    x = np.zeros((2, 12))
+    x[:, 5] = np.pi / 2
+    per_sample = np.array([[0.0, 0.4, 0.0], [0.0, 0.0, 0.2]])   # along the axis, then vertical
+    assert hub_inflow(x, (1.0, 0.56, 0.0), current=per_sample) == pytest.approx([0.4, 0.2])
 
 
 def test_envelope_flag_set_by_a_run_that_leaves_it():

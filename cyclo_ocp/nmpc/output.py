@@ -146,3 +146,21 @@ def saturation(res: LoopResult, vehicle, settling_s: float) -> dict:
         out[ch.name] = {"fraction_at_limit": float(np.mean(at)), "max_abs": float(np.max(np.abs(u)) * to_edge),
                         "limit": float(max(abs(hi), abs(lo)) * to_edge), "unit": unit}
     return out
+
+
+def envelope(res: LoopResult, vehicle) -> dict | None:
+    """The surrogate envelope report of the flown run (None for a vehicle without CPs).
+
+    The water a hub sees is the plant's current plus the wave orbital velocity at the
+    vehicle, per sample; the plant itself flies the reference map, but the controller
+    predicts with the surrogate, so this says how far its model was extrapolated.
+    """
+    from types import SimpleNamespace
+
+    from ..sim.envelope import envelope_report
+
+    n = len(res.u)
+    if not n:
+        return None
+    flown = SimpleNamespace(t=res.t[:n], x=res.x[:n], u=res.u)
+    return envelope_report(vehicle, flown, res.current[:n] + res.wave_v[:n])

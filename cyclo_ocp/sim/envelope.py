@@ -26,12 +26,15 @@ def surrogate_envelope() -> dict:
 
 
 def hub_inflow(x: np.ndarray, position, current=(0.0, 0.0, 0.0)) -> np.ndarray:
-    """Speed (m/s) of the free stream in the rotor plane at a hub, for states x (n, 12)."""
+    """Speed (m/s) of the free stream in the rotor plane at a hub, for states x (n, 12).
+
+    ``current`` is one NED current (3,) or one per sample (n, 3).
+    """
     x = np.atleast_2d(np.asarray(x, float))
     vc = np.asarray(current, float)
     if np.any(vc):
         R = np.stack([np.asarray(rotation_body_to_ned(*xk[3:6]), float) for xk in x])
-        nu_r = x[:, 6:9] - np.einsum("kji,j->ki", R, vc)   # R^T v_c per sample
+        nu_r = x[:, 6:9] - np.einsum("kji,j->ki" if vc.ndim == 1 else "kji,kj->ki", R, vc)  # R^T v_c
     else:
         nu_r = x[:, 6:9]
     v_hub = nu_r + np.cross(x[:, 9:12], np.asarray(position, float))
