@@ -21,8 +21,14 @@ def _solve(tmp_path, problem, *sets):
     return proc, out, summary
 
 
-def test_heave_sp_optimal_verified_and_faster_than_paper(tmp_path):
-    proc, out, s = _solve(tmp_path, "heave_sp.yaml")
+@pytest.fixture(scope="module")
+def heave_sp_run(tmp_path_factory):
+    """The shipped fin-steered heave, solved once for the tests that only read it."""
+    return _solve(tmp_path_factory.mktemp("heave_sp"), "heave_sp.yaml")
+
+
+def test_heave_sp_optimal_verified_and_faster_than_paper(heave_sp_run):
+    proc, out, s = heave_sp_run
     assert proc.returncode == 0, proc.stderr
     assert s["status"] == "optimal" and s["verification"]["passed"]
     assert s["verification"]["max_position_error_m"] <= 0.05
@@ -80,8 +86,8 @@ def test_energy_optima_beat_paper_and_replay(tmp_path, problem, paper_wh, replay
     assert s["energy_Wh"] < min(paper_wh, replay_wh)
 
 
-def test_rate_limits_respected_and_cost_time(tmp_path):
-    free = _solve(tmp_path / "a", "heave_sp.yaml")[2]
+def test_rate_limits_respected_and_cost_time(tmp_path, heave_sp_run):
+    free = heave_sp_run[2]
     proc, out, s = _solve(tmp_path / "b", "heave_sp.yaml", "ocp.rate_limits={elevator_deg: 5.0, dive_plane_deg: 5.0}")
     assert proc.returncode == 0, proc.stderr
     assert s["verification"]["passed"]
@@ -105,9 +111,9 @@ def test_coarse_mesh_is_refined_until_verified(tmp_path):
     assert last["max_position_error_m"] <= 0.001
 
 
-def test_warm_start_from_solution_json(tmp_path):
-    cold = _solve(tmp_path / "cold", "heave_sp.yaml")[2]
-    sol = tmp_path / "cold" / "out" / "solution.json"
+def test_warm_start_from_solution_json(tmp_path, heave_sp_run):
+    cold = heave_sp_run[2]
+    sol = heave_sp_run[1] / "solution.json"
     proc, out, warm = _solve(tmp_path / "warm", "heave_sp.yaml", f"ocp.guess_file={sol}")
     assert proc.returncode == 0, proc.stderr
     assert warm["iterations"] < cold["iterations"] / 3
