@@ -173,11 +173,14 @@ def test_envelope_flag_set_by_a_run_that_leaves_it():
     x = np.zeros((11, 12))
     u = np.zeros((11, model.nu))
     u[:, model.channel_index("cp2_rpm")] = 196 * RPM
-    for speed, expected in ((0.5, False), (1.85, True)):
+    from cyclo_ocp.sim.envelope import surrogate_envelope
+
+    outside = 1.1 * surrogate_envelope()["inflow_max_m_s"]
+    for speed, expected in ((0.5, False), (outside, True)):
         x[:, 6] = speed
         tr = Trajectory(t, x, u, np.zeros((11, 0)), [])
         rep = envelope_report(model, tr)
         assert rep["exceeded"] is expected
         assert rep["max_inflow_m_s"] == pytest.approx(speed)
-    assert rep["worst"]["inflow_m_s"] == pytest.approx(1.85) and rep["worst"]["excess"] > 1.0
+    assert rep["worst"]["inflow_m_s"] == pytest.approx(outside) and rep["worst"]["excess"] > 1.0
     assert envelope_report(get_model("explorer_sp"), tr) is None

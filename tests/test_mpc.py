@@ -70,17 +70,18 @@ def test_disturbed_short_run_meets_loose_bound(tmp_path):
 
 
 def test_constant_current_leaves_no_steady_offset(tmp_path):
-    """A 0.2 m/s current from ahead on a perturbed plant: with the current estimator the
-    steady error vanishes; with it off the controller leaves a clear offset."""
+    """The station-keeping scenario's 0.3 m/s current from ahead on a perturbed plant: with
+    the current estimator the steady error vanishes; with it off the controller leaves a
+    clear offset (the current's drag, which its model does not know)."""
     out = {}
     for enabled in (True, False):
         p = _problem(tmp_path, {"duration_s": 40.0, "settling_s": 30.0, "estimator": {"enabled": enabled},
-                                "plant": {"perturbation": 0.1}}, current=(-0.2, 0.0, 0.0), name=f"c{enabled}")
+                                "plant": {"perturbation": 0.1}}, current=(-0.3, 0.0, 0.0), name=f"c{enabled}")
         _, res = _fly(p)
         tail = res.t >= 30.0
         out[enabled] = np.abs(np.mean(res.x[tail, 0:3] - res.x_ref[tail, 0:3], axis=0))
         if enabled:  # the apparent current: the true one plus what the perturbed drag adds
-            assert abs(np.mean(res.current_hat[-10:, 0]) + 0.2) < 0.06
+            assert abs(np.mean(res.current_hat[-10:, 0]) + 0.3) < 0.06
     assert np.max(out[True]) < 0.01
     assert np.max(out[False]) > 5 * max(np.max(out[True]), 0.001)
 

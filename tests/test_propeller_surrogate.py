@@ -346,3 +346,19 @@ def test_reference_hash_ignores_docstrings_and_where_code_lives(tmp_path, monkey
     inflow.write_text(text.replace("_TINY = 1.0e-12", "_TINY = 1.0e-11"))
     rotor.write_text((m._PKG_ROOT / "propeller" / "rotor.py").read_text())
     assert m.reference_hash()[0] != base
+
+
+def test_shipped_surrogate_draws_no_power_at_zero_rpm_at_any_inflow():
+    """Shaft power is torque x omega: a stopped rotor draws none, whatever the flow (by the
+    basis: every power term carries the blade speed), and nothing at all at rest."""
+    from cyclo_ocp.propeller.surrogate import load_surrogate
+
+    sur = load_surrogate()
+    rng = np.random.default_rng(7)
+    n = 2000
+    vx, vz, ph = rng.uniform(-2.0, 2.0, n), rng.uniform(-2.0, 2.0, n), rng.uniform(0, 2 * np.pi, n)
+    fx, fz, p = sur.numpy_eval(np.zeros(n), ph, vx, vz)
+    assert np.all(p == 0.0)
+    fx0, fz0, p0 = sur.numpy_eval(np.zeros(1), ph[:1], np.zeros(1), np.zeros(1))
+    assert fx0[0] == 0.0 and fz0[0] == 0.0 and p0[0] == 0.0
+    assert all(t[0] >= 1 for t in sur.terms["p"])

@@ -319,7 +319,8 @@ def synthetic_reference(R: float, omega, phase, vx, vz):
     """A smooth non-polynomial CP-like map with the exact symmetries (a), (b), (c).
 
     Used to test the fit machinery independently of the reference model.  Forces
-    scale like velocity^2 and power like velocity^3.  Returns (fx, fz, power).
+    scale like velocity^2 and power like velocity^3; power vanishes at zero blade speed.
+    Returns (fx, fz, power).
     """
     omega, phase, vx, vz = np.broadcast_arrays(*(np.asarray(a, float) for a in (omega, phase, vx, vz)))
     wp, wq, c, s = rotate_in(phase, vx, vz)
@@ -337,8 +338,9 @@ def synthetic_reference(R: float, omega, phase, vx, vz):
         r2 = u * u + wp * wp + wq * wq
         r = np.sqrt(r2) + 1e-300
         nu, npp, nq = u / r, wp / r, wq / r
-        return r2 * r * (0.6 * nu ** 2 + 0.25 * npp + 0.3 * nq ** 2 - 0.2 * nu * npp
-                         + 0.1 * nq) * np.exp(0.3 * nq)
+        # power = torque x omega: it vanishes with the blade speed at any inflow
+        return r2 * r * nu * (0.5 + 0.6 * nu + 0.25 * npp + 0.3 * nq ** 2 - 0.2 * nu * npp
+                              + 0.1 * nq) * np.exp(0.3 * nq)
 
     G = 0.5 * (H(u, wp, wq) - np.conj(H(-u, -wp, wq)))
     P = 0.5 * (Q(u, wp, wq) + Q(-u, -wp, wq))

@@ -104,7 +104,9 @@ def invariant_terms(K: int, degrees: Sequence[int] | None = None,
                 for a in range(d, -1, -1):
                     for b in range(d - a, -1, -1):
                         c = d - a - b
-                        if _parity_ok(comp, a, b):
+                        # shaft power is torque x omega: every power term carries a factor
+                        # n_u (blade speed), so a stopped rotor draws none at any inflow
+                        if _parity_ok(comp, a, b) and (comp != "p" or a >= 1):
                             terms[comp].append([a, b, c, int(j)])
     return terms
 
