@@ -74,8 +74,8 @@ def test_cp_problems_optimal_and_verified(tmp_path, problem, paper_time_s):
         assert s["final_time_s"] < paper_time_s
 
 
-@pytest.mark.parametrize("problem,paper_wh,replay_wh", [("heave_energy.yaml", 1.54, 1.54),
-                                                        ("uturn_energy.yaml", 1.98, 2.09)])
+@pytest.mark.parametrize("problem,paper_wh,replay_wh", [("heave_energy.yaml", 1.54, 1.45),
+                                                        ("uturn_energy.yaml", 1.98, 2.24)])
 def test_energy_optima_beat_paper_and_replay(tmp_path, problem, paper_wh, replay_wh):
     """At the paper's duration (heave) or its settings' duration in our model (U-turn), the
     verified minimum-energy manoeuvre uses less than the paper's Tables 7/8 and less than
