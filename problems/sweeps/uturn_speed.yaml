@@ -10,6 +10,7 @@ description: >
   Time, energy and swept area for both, and the crossover speed of each.
 base: ../uturn.yaml
 command: solve
+starts: 4   # the U-turns are non-convex (free phases): each point is the best verified of 4 starts
 sets: [ocp.ipopt.max_iter=600]
 axes:
   - key: base

@@ -7,6 +7,7 @@ description: >
   surrogate_envelope_exceeded column says which points did.
 base: ../uturn.yaml
 command: solve
+starts: 4   # the U-turns are non-convex (free phases): each point is the best verified of 4 starts
 sets: [ocp.ipopt.max_iter=800]
 axes:
   - key: base
