@@ -230,22 +230,27 @@ def build_prediction(vehicle: VehicleModel, dt: float, settings: PredictionSetti
     return pm
 
 
+def _integrate(f, x, uc, p, h: float, n: int, euler: bool = False):
+    """``n`` explicit steps of size ``h`` (RK4, or Euler) of ``xdot = f(x, uc, p)``, controls held."""
+    xk = x
+    for _ in range(n):
+        if euler:
+            xk = xk + h * f(xk, uc, p)
+            continue
+        k1 = f(xk, uc, p)
+        k2 = f(xk + h / 2 * k1, uc, p)
+        k3 = f(xk + h / 2 * k2, uc, p)
+        k4 = f(xk + h * k3, uc, p)
+        xk = xk + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return xk
+
+
 def _discrete_step(pm: PredictionModel) -> ca.Function:
     x = ca.SX.sym("x", NX)
     uc = ca.SX.sym("uc", pm.nu)
     p = ca.SX.sym("p", pm.np_)
     n = max(1, int(pm.settings.substeps))
-    h = pm.dt / n
-    xk = x
-    for _ in range(n):
-        if pm.settings.integrator == "euler":
-            xk = xk + h * pm.f(xk, uc, p)
-        else:
-            k1 = pm.f(xk, uc, p)
-            k2 = pm.f(xk + h / 2 * k1, uc, p)
-            k3 = pm.f(xk + h / 2 * k2, uc, p)
-            k4 = pm.f(xk + h * k3, uc, p)
-            xk = xk + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    xk = _integrate(pm.f, x, uc, p, pm.dt / n, n, pm.settings.integrator == "euler")
     return ca.Function("mpc_step", [x, uc, p], [xk], ["x", "uc", "p"], ["x_next"])
 
 
@@ -261,37 +266,31 @@ def _stage_lin(pm: PredictionModel) -> ca.Function:
     dx = ca.horzcat(I_x, ca.MX(NX, pm.nu))      # d x_k / d(x, u)
     du = ca.horzcat(ca.MX(pm.nu, NX), ca.MX(ca.DM.eye(pm.nu)))
     xk = x
-    _, _, _, pw0, pdx0, pdu0 = pm.fj(x, uc, p)
+    first = pm.fj(x, uc, p)   # shared: the power terms, the frozen Jacobian, the first RK4 stage
+    _, A0, B0, pw0, pdx0, pdu0 = first
     if pm.settings.sensitivities == "frozen" and pm.settings.integrator != "euler":
         # x_next by RK4 (exact gaps); its sensitivities from the Jacobian at the interval's start:
         # Phi = sum_j (h A)^j / j!, Gamma = h sum_j (h A)^j / (j + 1)! B, j = 0..4 (the RK4 step of
         # the linearised system; an inexact-Jacobian real-time iteration, Bock et al. 2007)
-        _, A1, B1, _, _, _ = pm.fj(x, uc, p)
-        hA = h * A1
+        hA = h * A0
         term, Phi, Psi = I_x, I_x, I_x
         for j in range(1, 5):
             term = term @ hA / j
             Phi = Phi + term
             if j < 4:
                 Psi = Psi + term / (j + 1)
-        Gam = h * Psi @ B1
+        Gam = h * Psi @ B0
         dxs, dus = I_x, ca.MX(NX, pm.nu)
-        f = pm.f_fast
         for _ in range(n):
-            k1 = f(xk, uc, p)
-            k2 = f(xk + h / 2 * k1, uc, p)
-            k3 = f(xk + h / 2 * k2, uc, p)
-            k4 = f(xk + h * k3, uc, p)
-            xk = xk + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
             dxs, dus = Phi @ dxs, Phi @ dus + Gam
+        xk = _integrate(pm.f_fast, x, uc, p, h, n)
         return ca.Function("mpc_stage_lin", [x, uc, p], [xk, dxs, dus, pw0, pdx0, pdu0])
-    for _ in range(n):
+    for i in range(n):
+        k1, A1, B1, _, _, _ = first if i == 0 else pm.fj(xk, uc, p)
         if pm.settings.integrator == "euler":
-            k1, A1, B1, _, _, _ = pm.fj(xk, uc, p)
             dk = A1 @ dx + B1 @ du
             xk, dx = xk + h * k1, dx + h * dk
             continue
-        k1, A1, B1, _, _, _ = pm.fj(xk, uc, p)
         d1 = A1 @ dx + B1 @ du
         k2, A2, B2, _, _, _ = pm.fj(xk + h / 2 * k1, uc, p)
         d2 = A2 @ (dx + h / 2 * d1) + B2 @ du

@@ -111,6 +111,18 @@ def invariant_terms(K: int, degrees: Sequence[int] | None = None,
     return terms
 
 
+def _radial_powers(sigma, inv):
+    """k -> sigma^k (any integer k), each power built once from its neighbour and cached."""
+    cache: dict = {0: 1.0, 1: sigma, -1: inv}
+
+    def radial(k: int):
+        if k not in cache:
+            cache[k] = radial(k - 1) * sigma if k > 0 else radial(k + 1) * inv
+        return cache[k]
+
+    return radial
+
+
 def _powers(x, kmax: int) -> list:
     """[1, x, x^2, ..., x^kmax] by repeated multiplication (numpy or CasADi)."""
     out = [None] * (kmax + 1)
@@ -227,12 +239,7 @@ class CPSurrogate:
                 mono_cache[key] = ab * pq[c] if c else ab
             return mono_cache[key]
 
-        rad_cache: dict = {0: 1.0, 1: sigma, -1: inv}
-
-        def radial(k: int):
-            if k not in rad_cache:
-                rad_cache[k] = radial(k - 1) * sigma if k > 0 else radial(k + 1) * inv
-            return rad_cache[k]
+        radial = _radial_powers(sigma, inv)
 
         out = []
         for comp in COMPONENTS:
@@ -278,12 +285,7 @@ class CPSurrogate:
                 cache[e] = v
             return cache[e]
 
-        rad: dict = {0: 1.0, 1: sigma, -1: inv}
-
-        def radial(k: int):
-            if k not in rad:
-                rad[k] = radial(k - 1) * sigma if k > 0 else radial(k + 1) * inv
-            return rad[k]
+        radial = _radial_powers(sigma, inv)
 
         pairs = [(0, 0), (1, 0), (2, 0), (1, 1), (2, 1), (2, 2)]
         F_s = F_ss = 0.0
