@@ -32,6 +32,7 @@ from ..names import NX
 from .prediction import PredictionModel
 
 FAULT_BOX_RAD_S = 1e-3   # bound on the controls of a CP the controller knows is stuck
+SPIN_UP_RAD_S = 10.0 * 2.0 * math.pi / 60.0   # 10 rpm: the plan's guess for a stopped CP (initialise)
 
 
 @dataclass(frozen=True)
@@ -205,6 +206,13 @@ class NMPC:
         u0 = np.zeros(self.nu) if u_guess is None else np.asarray(u_guess, float)
         self.X = np.tile(np.asarray(x_hat, float), (self.N + 1, 1))
         self.U = np.tile(u0, (self.N, 1))
+        # A stopped rotor is a stationary point of the CP map in (a, b) (the force grows like
+        # |a + ib|^2), so a Gauss-Newton step linearised there gets no CP authority and the
+        # plan can stay stopped.  The plan's guess (not the applied control) is spun up.
+        for ia, ib in self.m.cp_slots:
+            stopped = np.hypot(self.U[:, ia], self.U[:, ib]) < SPIN_UP_RAD_S
+            self.U[stopped, ia] = SPIN_UP_RAD_S
+            self.U[stopped, ib] = 0.0
         self.u_prev = u0.copy()
         self._prep = None
 

@@ -2,7 +2,7 @@
 
 The shipped map (:func:`cyclo_ocp.propeller.map.load_map`) holds a structured grid in the
 invariant coordinates of the rotor's rotational symmetry: signed rpm x phase-frame inflow
-W = V e^{-i gamma} on a Cartesian grid clipped to |W| <= v_max (2.0 m/s), each point evaluated at
+W = V e^{-i gamma} on a Cartesian grid clipped to |W| <= v_max (2.5 m/s), each point evaluated at
 a random phase. Mapping every grid point back to (omega, wp, wq) with G = F e^{-i gamma}
 gives G and the power on a regular grid; the corners outside the disc (and any point the
 reference did not converge at) are filled from the nearest valid neighbour. A trilinear

@@ -161,19 +161,32 @@ def pure_thrust_phase(rotor: Rotor | None = None, rpm: float = 196.0, speed: flo
     return {"rpm": rpm, "speed_m_s": speed, **out}
 
 
-def fit_profile_factor(base: Rotor | None = None, bounds=(0.2, 2.0)) -> dict:
-    """Fit the profile-drag factor ``k_profile`` to the Table 7 and 8 powers.
+def fit_profile_factor(base: Rotor | None = None, bounds=(0.1, 2.0)) -> dict:
+    """Fit the profile-drag factor ``k_profile`` to the two Table 7 powers; Table 8 held out.
 
-    Minimises the mean squared log ratio model/paper over the four low-advance-
-    ratio points (golden section).  The Table 6 cruise point is left out of the
-    fit on purpose: there the gap is a thrust-level (K_T) difference that a drag
-    factor cannot reconcile (docs/propeller_reference.md).
+    Minimises the mean squared log ratio model/paper over the two 0.1 m/s U-turn
+    points (golden section in log k) and reports the two 0.5 m/s heave points of
+    Table 8 as the held-out check (another operating regime: descent inflow, 183-243
+    rpm).  The Table 6 cruise point is left out too: there the gap is a thrust-level
+    (K_T) difference that a drag factor cannot reconcile (docs/propeller_reference.md).
+
+    Returns
+    -------
+    dict
+        ``k_profile``; ``rms_log_error`` over the fitted points and
+        ``rms_log_error_uncalibrated`` (k = 1); ``heldout_error`` (relative power
+        error of each Table 8 point at the fitted k) and ``fitted_error``.
     """
     base = (base or load_rotor("uuv")).replace(k_profile=1.0, k_induced=1.0)
+    fitted = [i for i, p in enumerate(PUBLISHED_POINTS) if p["name"].startswith("Table 7")]
+    heldout = [i for i, p in enumerate(PUBLISHED_POINTS) if p["name"].startswith("Table 8")]
+
+    def log_errors(k):
+        rows = published_points(base.replace(k_profile=k))
+        return np.array([np.log(r["model_power_W"] / r["paper_power_W"]) for r in rows])
 
     def cost(k):
-        rows = published_points(base.replace(k_profile=k))[1:]
-        return float(np.mean([np.log(r["model_power_W"] / r["paper_power_W"]) ** 2 for r in rows]))
+        return float(np.mean(log_errors(k)[fitted] ** 2))
 
     a, b = np.log(bounds[0]), np.log(bounds[1])
     g = 0.5 * (np.sqrt(5.0) - 1.0)
@@ -189,8 +202,13 @@ def fit_profile_factor(base: Rotor | None = None, bounds=(0.2, 2.0)) -> dict:
             d = a + g * (b - a)
             fd = cost(np.exp(d))
     k = float(np.exp(0.5 * (a + b)))
+    err = np.expm1(log_errors(k))
     return {"k_profile": k, "rms_log_error": float(np.sqrt(cost(k))),
-            "rms_log_error_uncalibrated": float(np.sqrt(cost(1.0)))}
+            "rms_log_error_uncalibrated": float(np.sqrt(cost(1.0))),
+            "fitted": [PUBLISHED_POINTS[i]["name"] for i in fitted],
+            "fitted_error": [float(err[i]) for i in fitted],
+            "heldout": [PUBLISHED_POINTS[i]["name"] for i in heldout],
+            "heldout_error": [float(err[i]) for i in heldout]}
 
 
 def validation_table(out_dir=None) -> dict:

@@ -37,7 +37,7 @@ __all__ = [
 BOUNDS = {"force_rms_pct": 2.0, "force_worst_pct": 5.0,
           "power_rms_pct": 2.0, "power_worst_pct": 5.0}
 
-DEFAULT_K_RANGE = tuple(range(2, 15, 2))   # K and K-1 both used: even K covers all degrees
+DEFAULT_K_RANGE = tuple(range(2, 19, 2))   # K and K-1 both used: even K covers all degrees
 DEFAULT_EPS = 0.05      # m/s, regularisation of sigma = |(u, wp, wq)|
 DEFAULT_RIDGE = 1e-9    # relative (columns normalised to unit RMS)
 

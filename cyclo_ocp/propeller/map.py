@@ -1,7 +1,7 @@
 """Force/power map of the reference CP model over the operating envelope.
 
 The envelope is |rpm| <= 350 (both spin senses), phase on the full circle and
-free-stream inflow (vx, vz) in the disc |V| <= 2.0 m/s, for the "uuv" rotor in
+free-stream inflow (vx, vz) in the disc |V| <= 2.5 m/s, for the "uuv" rotor in
 water.  Three sets are stored:
 
 ``train``
@@ -48,7 +48,7 @@ __all__ = [
 ]
 
 RPM_MAX = 350.0
-V_MAX = 2.0   # m/s: covers the Table 6 circles and the fast U-turns (up to 1.9 m/s at a hub)
+V_MAX = 2.5   # m/s: every shipped run with margin (Table 6 circles and fast U-turns reach 1.9 m/s at a hub)
 ROTOR = "uuv"
 REFERENCE_MODULE = "cyclo_ocp.propeller.reference"
 FIELDS_IN = ("omega", "phase", "vx", "vz")
@@ -303,7 +303,7 @@ def _roughness_check(ref, rotor, pts: dict, n: int, rng, peak_f: float, peak_p: 
     return out
 
 
-def build_map(rotor_name: str = ROTOR, n_rpm: int = 57, n_w: int = 23, n_train_random: int = 4000,
+def build_map(rotor_name: str = ROTOR, n_rpm: int = 57, n_w: int = 29, n_train_random: int = 4000,
               n_val: int = 800, n_heldout: int = 1000, n_symmetry: int = 200, seed: int = 20240611,
               progress: Callable[[str, int, int], None] | None = None, ref=None) -> dict:
     """Sweep the reference model; returns the map dictionary (see :func:`load_map`).

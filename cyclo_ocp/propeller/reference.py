@@ -209,13 +209,23 @@ def _blade_loads(rotor: Rotor, omega, phase, vinf, phiw, v_grid, psi):
         alpha_stall=rotor.alpha_stall, stall_width=rotor.stall_width, cd_max=rotor.cd_max,
         span_efficiency=rotor.span_efficiency, aspect_ratio=rotor.aspect_ratio,
         suction=suction, k_profile=rotor.k_profile)
-    qs = 0.5 * rotor.rho * wmag * wmag * c * b
+    # Lumped-vortex element (Katz & Plotkin, Low-Speed Aerodynamics, sec. 11.1): the bound
+    # vortex sits at c/4 and its strength is set by the normal wash at the 3/4-chord
+    # collocation point (cl from alpha_eff), so Gamma = |W_3/4| c cl / 2 and the
+    # Kutta-Joukowski force rho W_1/4 x Gamma is normal to the flow at the vortex.  Orienting
+    # the lift on the 3/4-chord flow while applying it at c/4 (the former model) made a
+    # lossless blade on a circle drive the shaft; with the force normal to the velocity of
+    # its own point of application it does no work in still fluid.  Drag (cd on the
+    # 3/4-chord dynamic pressure) acts along the c/4 flow, so it always dissipates.
+    w14 = v_loc - v14
+    w14mag = np.maximum(np.abs(w14), _TINY)
+    to14 = np.exp(1j * (np.angle(w14) - np.angle(w34)))  # turns the 3/4-chord flow onto the c/4 flow
     ca, sa = np.cos(alpha_geo), np.sin(alpha_geo)
-    lift, drag = qs * cl, qs * cd
-    # lift normal to the actual relative flow, drag along it (blade axes c_hat, n_hat)
-    f_t = drag * ca - lift * sa
-    f_n = drag * sa + lift * ca
-    f_circ = f_t * c_hat + f_n * n_hat
+    q34 = 0.5 * rotor.rho * wmag * c * b
+    lift, drag = q34 * w14mag * cl, q34 * wmag * cd
+    lift_dir = (-sa * c_hat + ca * n_hat) * to14       # normal to the flow, sense of the 3/4 lift
+    drag_dir = (ca * c_hat + sa * n_hat) * to14         # along the c/4 flow
+    f_circ = lift * lift_dir + drag * drag_dir
     if rotor.added_mass:
         wn_mid = ((v_loc - vmid) * np.conj(n_hat)).real
         f_nc = (rotor.rho * np.pi * 0.25 * c * c * b

@@ -55,13 +55,15 @@ rotors:
     design_phase_deg:    {value: 96.0, source: "seed 4.2 design phase (paper convention; compare with pure-thrust phase of this model)"}
     calibration:
       # ONE calibration factor.  Fitted (curves.fit_profile_factor: least squares on
-      # log(P_model/P_paper)) only to the seed's published shaft powers of Table 7
-      # (165 rpm 110 W, 150 rpm 87 W at 0.1 m/s) and Table 8 (243 rpm 329 W,
-      # 183 rpm 134 W in 0.5 m/s heave); fit result 0.648 -> 0.65 (refitted after the
-      # smooth momentum balance / recirculation blend; before: 0.616 -> 0.62).  RMS log
-      # error 0.086 (physics only) -> 0.020.  Table 6 (196 rpm, 1.5 m/s, 80 W) is left out:
-      # there the model's thrust (K_T) exceeds the paper's and no drag factor fixes it.
-      k_profile: {value: 0.65, source: "fitted to seed Tables 7-8 powers (curves.fit_profile_factor -> 0.648), see docs/propeller_reference.md"}
+      # log(P_model/P_paper)) only to the seed's two published shaft powers of Table 7
+      # (165 rpm 110 W, 150 rpm 87 W at 0.1 m/s); fit result 0.365 -> 0.37.  Held out:
+      # Table 8 (243 rpm 329 W, 183 rpm 134 W in 0.5 m/s heave; +2 % / +8 %), Table 6
+      # (196 rpm, 1.5 m/s, 80 W: the model's thrust exceeds the paper's there and no drag
+      # factor fixes it) and Benedict's air rotors (not calibrated).  Before the
+      # lumped-vortex blade force (energy-consistent; docs/propeller_reference.md) the
+      # factor, then fitted on Tables 7 and 8 together, was 0.65: the paper's model powers
+      # appear to carry the spurious shaft-power credit the old formulation had.
+      k_profile: {value: 0.37, source: "fitted to seed Table 7 powers (curves.fit_profile_factor -> 0.365), Table 8 held out, see docs/propeller_reference.md"}
       k_induced: {value: 1.0, source: "not calibrated (kept at the momentum-theory value)"}
 
   tamu_baseline:
