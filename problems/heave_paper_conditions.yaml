@@ -4,7 +4,7 @@ description: >
   (Table 8, section 4.5), for a like-for-like comparison with its 6 s: starting at 0.5 m/s of heave and arriving at 10 m still
   descending (at most 0.6 m/s), level within 5 deg, on the four CPs alone (rpm <= 243, phases
   free, screw stopped). Paper: 1.54 Wh; its settings replayed here reach 10 m in 5.5 s
-  (1.41 Wh then, 1.54 Wh over the full 6 s).
+  (1.51 Wh, `reproduce`).
 vehicle: {name: explorer_cp}
 initial:
   position_m: [0.0, 0.0, 7.0]

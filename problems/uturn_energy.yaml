@@ -2,9 +2,9 @@ name: uturn_energy
 description: >
   Minimum-energy U-turn of explorer_cp at 0.1 m/s on its CPs alone, in a fixed 20.6 s: the time
   the paper's Table 7 settings (10 deg/s case) take in this model (`reproduce` row; the paper's
-  own 18 s is out of reach here: the minimum time under the same 165 rpm bound is 20.0 s).
+  own 18 s is out of reach here: the minimum time under the same 165 rpm bound is 19.8 s).
   Turn 180 deg and leave at 0.1 m/s, every CP within 165 rpm, phases free, screw stopped.
-  Paper: 1.98 Wh; the same settings replayed here: 2.09 Wh.
+  Paper: 1.98 Wh; the same settings replayed here: 2.20 Wh (`reproduce`).
 vehicle: {name: explorer_cp}
 initial:
   position_m: [0.0, 0.0, 7.0]
