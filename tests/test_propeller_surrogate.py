@@ -295,21 +295,49 @@ def test_cli_out_is_a_file_exits_2(tmp_path):
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
 
 
-def test_cli_fit_to_out_dir(tmp_path):
+def test_shipped_coefficients_reproduce_from_the_shipped_map():
+    """The shipped fit is the shipped map's fit: refitting its chosen basis (one candidate,
+    so no selection run) gives the same coefficients."""
     _reference()
     if not cpmap.default_map_path().exists():
         pytest.skip("map not shipped")
-    r = _run("fit", "--out", str(tmp_path), "--quiet", cwd=tmp_path)
-    summ = json.loads((tmp_path / "summary.json").read_text())
+    old = json.loads(default_surrogate_path().read_text())
+    b = old["basis"]
+    assert b["radial_force"] == b["radial_power"]
+    new = cpfit.fit_map(cpmap.load_map(), K_force=b["K_force"], K_power=b["K_power"],
+                        radial=tuple(b["radial_force"]))
+    for comp in ("gr", "gi", "p"):
+        np.testing.assert_allclose(new.data["coefficients"][comp], old["coefficients"][comp],
+                                   rtol=1e-8, atol=1e-8)
+
+
+def test_cli_fit_to_out_dir(tmp_path):
+    """``fit --map M --out DIR`` writes the surrogate and summary into DIR, one line, exit 0
+    iff the fit meets its bounds, and leaves the shipped file alone (a 2000-point subsample
+    of the shipped map keeps it quick; the full fit takes about 40 s)."""
+    _reference()
+    if not cpmap.default_map_path().exists():
+        pytest.skip("map not shipped")
+    md = cpmap.load_map()
+    rng = np.random.default_rng(3)
+    small = {"provenance": md["provenance"], "sets": {}}
+    for name, st in md["sets"].items():
+        n = next(iter(st.values())).shape[0]
+        keep = np.sort(rng.choice(n, size=min(n, 2000 if name == "train" else 400), replace=False))
+        small["sets"][name] = {k: np.asarray(v)[keep] for k, v in st.items()}
+    small_map = cpmap.save_map(small, tmp_path / "small_map.npz")
+    shipped = default_surrogate_path().read_bytes()
+    out = tmp_path / "fit"
+    r = _run("fit", "--map", str(small_map), "--out", str(out), "--quiet", cwd=tmp_path)
+    summ = json.loads((out / "summary.json").read_text())
     for key in ("status", "command", "wall_time_s", "version"):
         assert key in summ
     assert summ["command"] == "fit"
     # exit 0 iff the fit meets its bounds (accuracy itself is tested above)
     assert r.returncode == (0 if summ["status"] == "done" else 1), r.stderr
     assert len((r.stdout + r.stderr).strip().splitlines()) == 1
-    new = json.loads((tmp_path / "cp_surrogate.json").read_text())
-    old = json.loads(default_surrogate_path().read_text())
-    np.testing.assert_allclose(new["coefficients"]["gi"], old["coefficients"]["gi"], rtol=1e-8, atol=1e-8)
+    assert json.loads((out / "cp_surrogate.json").read_text())["coefficients"]["gi"]
+    assert default_surrogate_path().read_bytes() == shipped
 
 
 def test_reference_hash_covers_the_model_only():
