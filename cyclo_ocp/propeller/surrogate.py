@@ -403,8 +403,8 @@ class CPSurrogate:
         - reverse:  ybar = J^T gbar, and W = sum_k gbar_k d2G_k/dy2 once per sweep
         - forward over reverse (Hessians):  d ybar = W dy + J^T d gbar
 
-        so CasADi's AD of a model built on it never differentiates the 504 expanded terms
-        once per direction. ``D`` is a constant dummy input whose adjoint slot carries W to
+        so CasADi's AD of a model built on it never differentiates the expanded terms
+        (758 in the shipped fit) once per direction. ``D`` is a constant dummy input whose adjoint slot carries W to
         the forward-over-reverse function (its adjoint is discarded: D is a constant).
         Exact to second order; every other derivative CasADi may ask for (forward over
         forward, reverse over reverse, several directions at once from MX) is generated from

@@ -187,7 +187,7 @@ def _default_force_map() -> Callable:
 
     ``casadi_eval_structured`` gives the same values as ``casadi_eval`` but routes CasADi's
     AD through the surrogate's three inputs (u, wp, wq) and an explicit Jacobian/Hessian
-    of G, so the model's Jacobian and Hessian no longer differentiate the 504 expanded
+    of G, so the model's Jacobian and Hessian no longer differentiate the expanded
     terms once per direction (``docs/speed.md``). Pass ``force_map=load_surrogate().casadi_eval``
     to :func:`build_model` for the plain expression.
     """
