@@ -404,8 +404,9 @@ class CPSurrogate:
         - forward over reverse (Hessians):  d ybar = W dy + J^T d gbar
 
         so CasADi's AD of a model built on it never differentiates the expanded terms
-        (758 in the shipped fit) once per direction. ``D`` is a constant dummy input whose adjoint slot carries W to
-        the forward-over-reverse function (its adjoint is discarded: D is a constant).
+        (758 in the shipped fit) once per direction. ``D`` is a constant dummy input whose
+        adjoint slot carries W to the forward-over-reverse function (its adjoint is
+        discarded: D is a constant).
         Exact to second order; every other derivative CasADi may ask for (forward over
         forward, reverse over reverse, several directions at once from MX) is generated from
         the bodies of these functions and is exact too, only not structured. The rotation
