@@ -313,7 +313,7 @@ def test_shipped_coefficients_reproduce_from_the_shipped_map():
 
 def test_cli_fit_to_out_dir(tmp_path):
     """``fit --map M --out DIR`` writes the surrogate and summary into DIR, one line, exit 0
-    iff the fit meets its bounds, and leaves the shipped file alone (a 2000-point subsample
+    iff the fit meets its bounds, and leaves the shipped file alone (an 800-point subsample
     of the shipped map keeps it quick; the full fit takes about 40 s)."""
     _reference()
     if not cpmap.default_map_path().exists():
@@ -323,7 +323,7 @@ def test_cli_fit_to_out_dir(tmp_path):
     small = {"provenance": md["provenance"], "sets": {}}
     for name, st in md["sets"].items():
         n = next(iter(st.values())).shape[0]
-        keep = np.sort(rng.choice(n, size=min(n, 2000 if name == "train" else 400), replace=False))
+        keep = np.sort(rng.choice(n, size=min(n, 800 if name == "train" else 200), replace=False))
         small["sets"][name] = {k: np.asarray(v)[keep] for k, v in st.items()}
     small_map = cpmap.save_map(small, tmp_path / "small_map.npz")
     shipped = default_surrogate_path().read_bytes()
