@@ -9,7 +9,8 @@ import pytest
 
 from cyclo_ocp.propeller import aero, kinematics
 from cyclo_ocp.propeller.inflow import _half_tube_speed, mass_flow_speed, recirculation_weight
-from cyclo_ocp.propeller.performance import phase_for_direction, rpm_to_omega, thrust_coefficients
+from cyclo_ocp.propeller.performance import (phase_for_direction, rpm_to_omega, thrust_coefficients,
+                                             tilt_in_rotation_sense_deg)
 from cyclo_ocp.propeller.reference import evaluate, evaluate_many, load_rotor
 
 
@@ -241,8 +242,15 @@ def test_benedict_hover_power_within_band_and_tilt_in_sense_of_rotation():
         res = evaluate(load_rotor(name), rpm_to_omega(rpm), 0.0, (0.0, 0.0))
         assert res.converged
         assert abs(res.power / power - 1) < 0.35
-        tilt_rotation = -np.degrees(np.arctan2(res.force[0], -res.force[1]))
+        tilt_rotation = tilt_in_rotation_sense_deg(res.force, rpm_to_omega(rpm))
         assert tilt_rotation > 10.0
+
+
+def test_tilt_in_rotation_sense_follows_the_spin():
+    """Leaning toward -x is the sense of rotation for omega > 0 and against it for omega < 0."""
+    lean_minus_x = (-np.sin(np.radians(20.0)), -np.cos(np.radians(20.0)))
+    assert tilt_in_rotation_sense_deg(lean_minus_x, 1.0) == pytest.approx(20.0)
+    assert tilt_in_rotation_sense_deg(lean_minus_x, -1.0) == pytest.approx(-20.0)
 
 
 @pytest.mark.xfail(strict=True, reason="issue-12 target not met: thrust -42 / -29 %, tilt 16.7 / 12.8 deg "
@@ -251,7 +259,7 @@ def test_benedict_hover_targets():
     """Issue 12: thrust and power within 15 %, resultant tilt within 10 deg (in the sense of rotation)."""
     for name, rpm, thrust, power, tilt in BENEDICT:
         res = evaluate(load_rotor(name), rpm_to_omega(rpm), 0.0, (0.0, 0.0))
-        tilt_rotation = -np.degrees(np.arctan2(res.force[0], -res.force[1]))
+        tilt_rotation = tilt_in_rotation_sense_deg(res.force, rpm_to_omega(rpm))
         assert abs(np.hypot(*res.force) / thrust - 1) < 0.15
         assert abs(res.power / power - 1) < 0.15
         assert abs(tilt_rotation - tilt) < 10.0

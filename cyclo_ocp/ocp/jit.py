@@ -98,12 +98,17 @@ def library_path(fn: ca.Function, flags: tuple[str, ...] | None = None, source: 
     return JIT_CACHE / f"{fn.name()}_{key}.so"
 
 
+def _compile_command(cc: str, flags: tuple[str, ...], c_file: Path, out: Path) -> list[str]:
+    """The one compiler invocation of every build (foreground and background)."""
+    return [cc, *flags, *_LINK, str(c_file), "-o", str(out), "-lm"]
+
+
 def _start_build(src: str, lib: Path, flags: tuple[str, ...]):
     tmp = tempfile.mkdtemp(prefix="cyclo_jit_")
     c_file = Path(tmp, "src.c")
     c_file.write_text(src)
     out = Path(tmp, "lib.so")
-    cmd = [os.environ.get("CC", "cc"), *flags, *_LINK, str(c_file), "-o", str(out), "-lm"]
+    cmd = _compile_command(os.environ.get("CC", "cc"), flags, c_file, out)
     return tmp, out, subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
 
 
@@ -192,7 +197,7 @@ def _start_background_upgrade(todo: dict, flags: tuple[str, ...]) -> int:
     lock file per library keeps concurrent processes from building it twice, and the
     job's scratch directory is removed at the end. Returns how many builds it took on.
     """
-    cc = shutil.which(os.environ.get("CC", "cc"))
+    cc = compiler()
     if cc is None:
         return 0
     tmp = Path(tempfile.mkdtemp(prefix="cyclo_jit_up_"))
@@ -209,7 +214,7 @@ def _start_background_upgrade(todo: dict, flags: tuple[str, ...]) -> int:
         c_file = tmp / f"f{i}.c"
         c_file.write_text(src)
         part = lib.with_name(lib.name + f".{os.getpid()}.part")
-        cmd = " ".join(shlex.quote(a) for a in [cc, *flags, *_LINK, str(c_file), "-o", str(part), "-lm"])
+        cmd = " ".join(shlex.quote(a) for a in _compile_command(cc, flags, c_file, part))
         steps.append(f"{{ {cmd} && mv -f {shlex.quote(str(part))} {shlex.quote(str(lib))}; "
                      f"rm -f {shlex.quote(str(part))} {shlex.quote(str(lock))}; }}")
     if not steps:

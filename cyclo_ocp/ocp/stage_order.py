@@ -181,14 +181,12 @@ class StageOrder:
         return out
 
 
-def fatrop_options(method, warm: bool = False) -> dict:
+def fatrop_options(method) -> dict:
     """nlpsol options for fatrop from a :class:`~.transcription.DirectCollocation`.
 
-    fatrop's CasADi interface has no primal-dual warm-start options, so a "warm" solve is a
-    cold solve from the previous primal point (``warm`` is accepted for symmetry with IPOPT;
-    a small initial barrier without the multipliers would start it next to the bounds).
+    fatrop's CasADi interface has no primal-dual warm-start options, so there is one fatrop
+    solver per NLP: a "warm" solve is a cold solve from the previous primal point.
     """
-    del warm
     opts = {"tol": method.tol, "max_iter": method.max_iter, "print_level": 0 if method.quiet else 5}
     opts.update(method.solver_options or {})
     return {"fatrop": opts, "print_time": not method.quiet, "record_time": True}

@@ -685,9 +685,11 @@ class CollocationNLP:
 
     def _solver(self, warm: bool) -> ca.Function:
         """IPOPT (or fatrop) solver (cold, or warm-start settings), created lazily and cached."""
+        if self.stage_tf:
+            warm = False  # fatrop has no warm-start options: one solver serves both
         if warm not in self._solvers and self.stage_tf:
             self._stage = StageOrder(self)
-            self._solvers[warm] = self._stage.solver(self._nlp, fatrop_options(self.method, warm))
+            self._solvers[warm] = self._stage.solver(self._nlp, fatrop_options(self.method))
         if warm not in self._solvers:
             opts = self.method.ipopt_dict(warm)
             opts.update(self._deriv_opts)
@@ -910,4 +912,3 @@ class CollocationNLP:
             control_basis=self.cb.kind,
             control_degree=self.cb.degree,
         )
-

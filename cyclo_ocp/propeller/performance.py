@@ -58,6 +58,14 @@ def rpm_to_omega(rpm):
     return np.asarray(rpm, dtype=float) * (2.0 * np.pi / 60.0)
 
 
+def tilt_in_rotation_sense_deg(force, omega) -> float:
+    """Angle [deg] of a hover resultant ``force = (fx, fz)`` (rotor axes, phase 0) from the
+    vertical (-z), positive in the rotor's sense of rotation (-x for ``omega`` > 0), the
+    sense in which Benedict's measured tilts are compared (docs/propeller_reference.md)."""
+    fx, fz = force
+    return -float(np.sign(omega) * np.degrees(np.arctan2(fx, -fz)))
+
+
 def phase_for_direction(rotor: Rotor, omega, v_inf, direction, iterations: int = 12, tol: float = 1.0e-5):
     """Phase that points the averaged force along ``direction``.
 

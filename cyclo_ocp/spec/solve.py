@@ -117,8 +117,7 @@ def method_for(problem: Problem, progress=None) -> DirectCollocation:
     m = problem.ocp.mesh
     return DirectCollocation(intervals=m.intervals, scheme=m.scheme, degree=m.degree, controls=m.controls,
                              coarse_intervals=m.coarse_intervals, coarse_tol=m.coarse_tol, threads=m.threads,
-                             expand=m.expand,
-                             derivatives=m.derivatives,
+                             expand=m.expand, derivatives=m.derivatives,
                              jit=m.jit, quiet=True, progress=progress, ipopt_options=dict(problem.ocp.ipopt) or None,
                              solver=problem.ocp.solver, solver_options=dict(problem.ocp.fatrop) or None)
 

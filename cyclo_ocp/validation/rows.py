@@ -104,7 +104,7 @@ def rotor_rows() -> list[dict]:
     """
     import numpy as np
 
-    from ..propeller.performance import rpm_to_omega
+    from ..propeller.performance import rpm_to_omega, tilt_in_rotation_sense_deg
     from ..propeller.reference import evaluate, load_rotor
 
     rows = []
@@ -113,7 +113,7 @@ def rotor_rows() -> list[dict]:
         res = evaluate(load_rotor(spec["rotor"]), omega, 0.0, (0.0, 0.0))
         fx, fz = res.force
         model = {"thrust_N": float(np.hypot(fx, fz)), "power_W": float(res.power),
-                 "tilt_rotation_deg": -float(np.sign(omega) * np.degrees(np.arctan2(fx, -fz)))}
+                 "tilt_rotation_deg": tilt_in_rotation_sense_deg(res.force, omega)}
         for quantity in ("thrust_N", "power_W", "tilt_rotation_deg"):
             paper, val = spec[quantity], model[quantity]
             rows.append({"case": spec["case"], "problem": None, "quantity": quantity, "paper": paper,
