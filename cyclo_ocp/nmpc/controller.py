@@ -29,6 +29,7 @@ import casadi as ca
 import numpy as np
 
 from ..names import NX
+from . import daqp_qp
 from .prediction import PredictionModel
 
 FAULT_BOX_RAD_S = 1e-3   # bound on the controls of a CP the controller knows is stuck
@@ -48,6 +49,7 @@ class MPCSettings:
     sqp_tol: float = 1e-4                     # converged mode: max gap; max |du| (scaled) or decrement (relative)
     line_search_min_step: float = 1.0 / 64    # converged mode: the shortest step tried on the merit function
     qp_solver: str = "daqp"                   # "daqp", "qpoases" or "osqp"
+    qp_warm_start: bool = False               # daqp: start each QP from the last one's working set, shifted
     w_position: tuple = (20.0, 20.0, 40.0)    # per m^2 (north, east, down)
     w_attitude: tuple = (5.0, 5.0, 40.0)      # per rad^2 (roll, pitch, heading)
     w_velocity: tuple = (5.0, 5.0, 5.0, 1.0, 1.0, 5.0)  # per (m/s)^2, (rad/s)^2
@@ -120,6 +122,8 @@ class NMPC:
         self.nc = self.n_oct + self.n_rate + self.n_soft
         self._blocking()
         self.qp = self._make_qp()
+        self.dqp = self._make_direct_qp()
+        self._lin_buffers()
         self.X = None          # (N+1, 12) state trajectory guess
         self.U = None          # (N, nu) control trajectory guess
         self.u_prev = np.zeros(nu)
@@ -163,6 +167,24 @@ class NMPC:
         self.row_keep = np.concatenate([oct_keep, rate_keep, self.soft_keep])
         self.nzv = nb * nu + self.n_slack
         self.ncv = int(self.row_keep.sum())
+        self._warm_start_shift(blocks, soft_at)
+
+    def _warm_start_shift(self, blocks, soft_at):
+        """Where each QP bound and row of the next sample takes its warm-start state from: the
+        block (or soft-row stage) holding the stage one sample later (the plan's shift), the
+        last ones their own."""
+        N, nu, ncp = self.N, self.nu, self.m.n_cp
+        nb = len(blocks)
+        src = np.array([self.block_of[min(int(k0) + 1, N - 1)] for k0 in self.starts])
+        self._var_perm = np.concatenate([(src[:, None] * nu + np.arange(nu)).ravel(),
+                                         nb * nu + np.arange(self.n_slack)])
+        oct_perm = (src[:, None] * 2 * ncp + np.arange(2 * ncp)).ravel()
+        rate_perm = nb * 2 * ncp + (src[:, None] * nu + np.arange(nu)).ravel()
+        stages = np.flatnonzero(soft_at)
+        later = np.searchsorted(stages, stages + 1)          # the first kept stage >= k + 1
+        soft_src = np.where(later < len(stages), later, np.arange(len(stages)))
+        soft_perm = nb * (2 * ncp + nu) + (soft_src[:, None] * 4 + np.arange(4)).ravel()
+        self._row_perm = np.concatenate([oct_perm, rate_perm, soft_perm]).astype(int)
 
     def _make_qp(self):
         sp_h = ca.Sparsity.dense(self.nzv, self.nzv)
@@ -176,6 +198,53 @@ class NMPC:
         elif solver == "daqp":
             pass
         return ca.conic("mpc_qp", solver, {"h": sp_h, "a": sp_a}, opts)
+
+    def _make_direct_qp(self):
+        """DAQP on numpy's memory (:mod:`.daqp_qp`: the same solver as ``conic('daqp')``, the same
+        iterates when cold, without the DM conversions), or ``None`` (other solvers, no compiler)."""
+        if self.s.qp_solver != "daqp":
+            return None
+        fn = daqp_qp.load()
+        return None if fn is None else daqp_qp.DenseQP(self.nzv, self.ncv, fn, self.s.qp_warm_start)
+
+    def _lin_buffers(self):
+        """Zero-copy evaluation of the stage linearisation (``Function.buffer``): its inputs
+        and outputs are numpy arrays owned here (CasADi's column-major matrices with one stage
+        per column are numpy's C-ordered (stage, ...) arrays), so no DM is built per call."""
+        N, nu, npar = self.N, self.nu, self.m.np_
+        self._lin_in = [np.zeros((N, NX)), np.zeros((N, nu)), np.zeros((N, npar))]
+        self._lin_out = [np.zeros((N, NX)), np.zeros((N, NX, NX)), np.zeros((N, nu, NX)),
+                         np.zeros(N), np.zeros((N, NX)), np.zeros((N, nu))]
+        f = self.lin
+        if not all(f.sparsity_out(i).is_dense() for i in range(f.n_out())):
+            # a buffer holds the nonzeros only: the structural zeros of A and dP/dx made explicit
+            ins = [ca.MX.sym(f.name_in(i), f.sparsity_in(i)) for i in range(f.n_in())]
+            f = ca.Function("mpc_stage_lin_dense", ins, [ca.densify(o) for o in f(*ins)])
+        self._lin_dense = f
+        try:
+            buf, self._lin_eval = f.buffer()
+        except (AttributeError, RuntimeError):      # an older CasADi: the ordinary call
+            self._lin_eval = None
+            return
+        for i, a in enumerate(self._lin_in):
+            buf.set_arg(i, memoryview(a))
+        for i, a in enumerate(self._lin_out):
+            buf.set_res(i, memoryview(a))
+        self._lin_buf = buf                       # keeps the views alive
+
+    def _linearise(self, X, U, Pm):
+        """(Xn (N, 12), A (N, 12, 12), B (N, 12, nu), power (N,), dP/dx (N, 12), dP/du (N, nu))."""
+        N, nu = self.N, self.nu
+        if self._lin_eval is None:
+            out = self.lin(X.T, U.T, Pm.T)
+            return (np.array(out[0]).T, np.array(out[1]).reshape(NX, N, NX).transpose(1, 0, 2),
+                    np.array(out[2]).reshape(NX, N, nu).transpose(1, 0, 2), np.array(out[3]).ravel(),
+                    np.array(out[4]).reshape(N, NX), np.array(out[5]).reshape(N, nu))
+        self._lin_in[0][:], self._lin_in[1][:], self._lin_in[2][:] = X, U, Pm
+        self._lin_eval()
+        o = self._lin_out
+        return (o[0].copy(), o[1].transpose(0, 2, 1).copy(), o[2].transpose(0, 2, 1).copy(), o[3].copy(),
+                o[4].copy(), o[5].copy())
 
     def _const_rows(self):
         """The rows of the octagon and rate constraints (fixed) and their bound offsets."""
@@ -221,6 +290,8 @@ class NMPC:
             self.U[stopped, ib] = 0.0
         self.u_prev = u0.copy()
         self._prep = None
+        if getattr(self, "dqp", None) is not None:
+            self.dqp.reset()
 
     # ------------------------------------------------------------------ residual pieces
     def _state_weights(self, k: int) -> np.ndarray:
@@ -272,14 +343,8 @@ class NMPC:
         N, nu = self.N, self.nu
         Pm = P.copy()
         Pm[:, 6:] = Pm[:, 6:] * self.health if self.m.n_cp else Pm[:, 6:]
-        out = self.lin(self.X[:-1].T, self.U.T, Pm.T)
+        Xn, A, B, pw, dPx, dPu = self._linearise(self.X[:-1], self.U, Pm)
         t_lin = time.perf_counter() - t0
-        Xn = np.array(out[0]).T                           # (N, 12)
-        A = np.array(out[1]).reshape(NX, N, NX).transpose(1, 0, 2)   # (N, 12, 12)
-        B = np.array(out[2]).reshape(NX, N, nu).transpose(1, 0, 2)   # (N, 12, nu)
-        pw = np.array(out[3]).ravel()
-        dPx = np.array(out[4]).reshape(N, NX)
-        dPu = np.array(out[5]).reshape(N, nu)
         gaps = Xn - self.X[1:]                            # d_k
         # condensed prediction in the block controls V (U = T V; T = I without blocking):
         # dX_{k+1} = Gam_k dx0 + G_k dV + c_k, G_k = A_k G_{k-1} + B_k in block b(k)
@@ -384,8 +449,12 @@ class NMPC:
         keep = self.row_keep
         A = np.vstack([self.A_fixed_v, p["As"][self.soft_keep]])
         lba, uba = lba[keep], uba[keep]
+        H = p["H"] if reg is None else p["H"] + reg
         t0 = time.perf_counter()
-        sol = self.qp(h=p["H"] if reg is None else p["H"] + reg, g=g, a=A, lba=lba, uba=uba, lbx=lbx, ubx=ubx)
+        if self.dqp is not None:
+            ok, z, status = self.dqp.solve(H, g, A, lba, uba, lbx, ubx)
+            return ok, z, status, time.perf_counter() - t0
+        sol = self.qp(h=H, g=g, a=A, lba=lba, uba=uba, lbx=lbx, ubx=ubx)
         dt = time.perf_counter() - t0
         stats = self.qp.stats()
         z = np.array(sol["x"]).ravel()
@@ -430,6 +499,8 @@ class NMPC:
         """Move the plan one sample on (the last control repeated, the last state propagated)."""
         self.X[:-1] = self.X[1:]
         self.U[:-1] = self.U[1:]
+        if self.dqp is not None:
+            self.dqp.shift(self._var_perm, self._row_perm)
         p = P_last if P_last is not None else self.m.stage_parameters(np.zeros(3), np.zeros(3))
         self.X[-1] = np.array(self.m.step(self.X[-2], self.U[-1], p)).ravel()
 

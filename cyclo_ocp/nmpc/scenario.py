@@ -92,6 +92,8 @@ def check_section(problem: Problem, where: str):
         if sec.fault_detection.enabled:
             raise ProblemError(where, "mpc.fault_detection.enabled",
                                "true: backend c has no fault detector yet (use backend python)")
+    if sec.qp_warm_start and sec.qp_solver != "daqp":
+        raise ProblemError(where, "mpc.qp_warm_start", f"true: the warm start is DAQP's (qp_solver: {sec.qp_solver})")
     if sec.waves.kind != "none" and sec.waves.hs_m <= 0:
         raise ProblemError(where, "mpc.waves.hs_m", f"waves of kind {sec.waves.kind} need a height > 0")
     pe = sec.preview_error
@@ -107,6 +109,7 @@ def mpc_settings(sec):
     w = sec.weights
     return MPCSettings(
         horizon=sec.horizon_intervals, sample_time_s=sec.sample_time_s, mode=sec.mode, qp_solver=sec.qp_solver,
+        qp_warm_start=sec.qp_warm_start,
         max_sqp_iter=sec.max_sqp_iter, sqp_tol=sec.sqp_tol,
         w_position=tuple(w.position), w_attitude=tuple(w.attitude), w_velocity=tuple(w.velocity),
         terminal_factor=w.terminal_factor, w_control=w.control, w_power=w.power, w_rate=w.rate,

@@ -638,6 +638,9 @@ class MPCSection(_Strict):
     slack_weight: float = Field(1e3, ge=0, description="quadratic cost of the soft-limit slack (per rad^2)")
     slack_weight_linear: float = Field(1e2, ge=0, description="linear cost of the soft-limit slack (per rad)")
     qp_solver: Literal["daqp", "qpoases", "osqp"] = Field("daqp", description="QP solver of the condensed QP")
+    qp_warm_start: bool = Field(False, description="daqp: start each sample's QP from the previous one's "
+        "working set, shifted by a sample (the same minimiser to DAQP's tolerances, fewer iterations; "
+        "docs/speed.md, NMPC step)")
     control_blocks: list[int] | Literal["auto", "none"] = Field("auto", description="move blocking: stages over "
         "which each control move is held, summing to horizon_intervals; auto: 1, 1, 1, 2, 3, 4, 8, 16, ... "
         "(the last cut to fit); none: a move every interval")
