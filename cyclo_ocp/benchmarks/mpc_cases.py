@@ -157,6 +157,8 @@ class _CShadow:
     def _c_step(self, plan, x_hat, P, Xref, Uref):
         c, py = self.c, self.py
         c._X[:], c._U[:], c.u_prev = plan
+        if self.c_s:        # the loop shifts the Python plan only: the C working set follows here
+            c.c.lib.cmpc_qp_shift(c.c.ctx)
         c.lo[:], c.hi[:] = py.lo, py.hi
         c.omega_max[:], c.health[:] = py.omega_max, py.health
         t0 = time.perf_counter()

@@ -7,7 +7,8 @@
   the plan's shift; the EKF's prediction and update), one file per function so that they
   compile in parallel;
 * ``cmpc.c`` / ``cmpc.h``: the step API (documented in the header), ``cmpc_config.h``:
-  the dimensions, control names and limits of this problem;
+  the dimensions, control names and limits of this problem; ``cmpc_qp.c`` / ``.h``: the
+  QP by DAQP, warm-started from the last sample's working set with ``mpc.qp_warm_start``;
 * ``daqp/``: DAQP 0.5.0 (MIT licence, the version CasADi's DAQP interface is built
   against), whose ``malloc``/``free`` are routed to a fixed arena (``cmpc_alloc.h``) sized
   here, so nothing allocates after ``cmpc_init``;
@@ -34,12 +35,15 @@ import casadi as ca
 from ..names import NX
 from . import rti
 
-TEMPLATES = ("cmpc.c", "cmpc.h", "cmpc_alloc.h", "example.c", "Makefile", "CMakeLists.txt")
+TEMPLATES = ("cmpc.c", "cmpc.h", "cmpc_alloc.h", "cmpc_qp.c", "cmpc_qp.h", "example.c", "Makefile", "CMakeLists.txt")
 DAQP_VERSION = "0.5.0"
 LIBRARY = "libcmpc.so"
 # measured for explorer_cp on the 2-core machine under load: -O1 173 s to build, -O2 269 s
 # (417 s at a higher load) and its step no faster in the same loop (docs/mpc.md, "On board")
 EXPORT_FLAGS = ("-O1",)
+# the QP solver (DAQP and cmpc_qp.c, about 2 s to build) is compiled optimised whatever the
+# generated code's flags: its setup (the Hessian's factor, A R^-1) is a third of the step
+QP_EXTRA_FLAGS = ("-O3",)
 
 
 def _data_dir() -> Path:
@@ -98,6 +102,11 @@ def config_header(nmpc, ekf) -> str:
         f"#define CMPC_LO {_c_array(nmpc.lo)}",
         f"#define CMPC_HI {_c_array(nmpc.hi)}",
         f"#define CMPC_OMEGA_MAX {_c_array(nmpc.omega_max)}",
+        f"#define CMPC_NB {len(nmpc.starts)}            /* control blocks (move blocking) */",
+        f"#define CMPC_BLOCK_OF {_c_array(nmpc.block_of, None)}   /* the block of each stage */",
+        f"#define CMPC_QP_WARM_START {int(bool(nmpc.s.qp_warm_start))}   /* mpc.qp_warm_start */",
+        f"#define CMPC_QP_VAR_PERM {_c_array(nmpc._var_perm, None)}   /* warm start: where each bound's state comes from */",
+        f"#define CMPC_QP_ROW_PERM {_c_array(nmpc._row_perm, None)}   /* ... and each row's */",
         "#endif", ""]
     return "\n".join(lines)
 
@@ -138,10 +147,10 @@ def _compile_jobs(src: Path, flags) -> list[tuple[list[str], Path]]:
         obj = c_file.with_suffix(".o")
         jobs.append(([cc, *flags, "-fPIC", f"-I{src}", f"-I{src / 'daqp' / 'include'}", "-c", str(c_file),
                       "-o", str(obj)], obj))
-    for c_file in sorted((src / "daqp" / "src").glob("*.c")):
+    for c_file in sorted((src / "daqp" / "src").glob("*.c")) + [src / "cmpc_qp.c"]:
         obj = c_file.with_suffix(".o")
-        jobs.append(([cc, *flags, "-fPIC", f"-I{src / 'daqp' / 'include'}", "-include", str(src / "cmpc_alloc.h"),
-                      "-c", str(c_file), "-o", str(obj)], obj))
+        jobs.append(([cc, *flags, *QP_EXTRA_FLAGS, "-fPIC", f"-I{src}", f"-I{src / 'daqp' / 'include'}", "-include",
+                      str(src / "cmpc_alloc.h"), "-c", str(c_file), "-o", str(obj)], obj))
     # the largest (generated) files first, so the parallel builds finish together
     jobs.sort(key=lambda j: -Path(j[0][-3]).stat().st_size)
     return jobs
@@ -182,7 +191,7 @@ def cached_library(nmpc, ekf, flags=EXPORT_FLAGS) -> tuple[Path, dict]:
             if p.is_file():
                 h.update(p.name.encode())
                 h.update(p.read_bytes())
-        h.update((ca.__version__ + " ".join(flags)).encode())
+        h.update((ca.__version__ + " ".join(flags) + " qp " + " ".join(QP_EXTRA_FLAGS)).encode())
         target = JIT_CACHE / f"cmpc_{h.hexdigest()[:20]}"
         lib = target / LIBRARY
         if lib.exists():

@@ -1,18 +1,23 @@
 """The real-time iteration and the EKF as CasADi Functions: what the C library is made of.
 
 :class:`~cyclo_ocp.nmpc.controller.NMPC` runs its step in numpy; this module writes the
-same step as symbolic CasADi Functions (MX graphs calling the model's SX functions and
-the DAQP conic), which CasADi's code generator turns into C (:mod:`cyclo_ocp.nmpc.export`)
+same step as symbolic CasADi Functions (MX graphs calling the model's SX functions), which CasADi's code generator turns into C (:mod:`cyclo_ocp.nmpc.export`)
 and which can also be evaluated from Python for checks. Everything fixed by the settings
 (weights, blocking, constraint rows) is a constant of the graph; everything that changes
 between samples or at a fault is an input.
 
-``rti_function(nmpc)``, one Gauss-Newton step (preparation and feedback, ``NMPC.prepare``
-then ``NMPC.feedback``)::
+``rti_function(nmpc)``, one Gauss-Newton step up to its QP (preparation and the feedback's
+QP data, ``NMPC.prepare`` and ``NMPC._solve_qp`` before the solve)::
 
     (x_hat[12], X[12 x N+1], U[nu x N], u_prev[nu], P[np x N], Xref[12 x N], Uref[nu x N],
      lo[nu], hi[nu], omega_max[n_cp], health[n_cp])
-        -> (u0[nu], X_next[12 x N+1], U_next[nu x N], cost)
+        -> (H[nz x nz], g[nz], At[nz x nc] (the rows' matrix transposed: row-major A),
+            lb[nz + nc], ub[nz + nc] (bounds, then rows), Gam dx0[12 x N], c[12 x N],
+            G[12 N x nV], cost)
+
+The QP itself is solved by DAQP through ``cmpc_qp_solve`` (``data/cmpc/cmpc_qp.c``: the same
+call the Python backend makes, warm-startable, which CasADi's conic is not), and the plan is
+updated from its solution by :func:`plan_update` (in C: ``cmpc_rti``).
 
 The matrices are column-major stage by stage: the memory of numpy's (N + 1, 12) plan.
 ``shift_function``: the plan moved one sample on. ``ekf_predict_function`` /
@@ -136,18 +141,30 @@ def rti_function(nmpc, name: str = "cmpc_rti") -> ca.Function:
                    ca.DM.ones(nmpc.n_slack) * s.w_slack_linear)
     lbx, ubx, lba, uba, As = _bounds_and_soft_rows(nmpc, U, X, u_prev, lo, hi, wmax, G, Gam, c, dx0, nV)
     Aqp = ca.vertcat(ca.DM(nmpc.A_fixed_v), As)
-    qp = ca.conic(name + "_qp", s.qp_solver, {"h": ca.Sparsity.dense(nmpc.nzv, nmpc.nzv),
-                                               "a": ca.Sparsity.dense(nmpc.ncv, nmpc.nzv)},
-                  {"error_on_fail": False})
-    sol = qp(h=ca.densify(H), g=g, a=ca.densify(Aqp), lba=lba, uba=uba, lbx=lbx, ubx=ubx)
-    z = sol["x"][:nV]
-    V = ca.reshape(z, nu, nb)
-    U_next = ca.horzcat(*[ca.fmin(ca.fmax(U[:, k] + V[:, bo[k]], lo), hi) for k in range(N)])
-    X_next = ca.horzcat(x_hat, *[X[:, k + 1] + Gam[k] @ dx0 + G[k] @ z + c[k] for k in range(N)])
     cost = ca.sumsqr(r0) + ca.sumsqr(ru) + ca.sumsqr(rr)
-    return ca.Function(name, ins, [U_next[:, 0], X_next, U_next, cost],
+    # the QP is solved outside (cmpc_qp.c, warm-startable); the plan update needs Gam dx0, c and G
+    Gd = ca.horzcat(*[Gam[k] @ dx0 for k in range(N)])
+    Cs = ca.horzcat(*c)
+    Gs = ca.densify(ca.vertcat(*G))
+    return ca.Function(name, ins, [ca.densify(H), g, ca.densify(Aqp.T), ca.vertcat(lbx, lba), ca.vertcat(ubx, uba),
+                                   Gd, Cs, Gs, cost],
                        ["x_hat", "X", "U", "u_prev", "P", "Xref", "Uref", "lo", "hi", "omega_max", "health"],
-                       ["u0", "X_next", "U_next", "cost"])
+                       ["H", "g", "At", "lb", "ub", "Gd", "c", "G", "cost"])
+
+
+def plan_update(nmpc, X, U, x_hat, lo, hi, Gd, c, G, z):
+    """The plan after the QP (numpy; ``cmpc_rti`` does the same in C): ``X_{k+1} + Gam_k dx0 +
+    G_k dV + c_k`` and the controls moved by their block's step, clipped to the boxes.
+    Matrices as :func:`rti_function` returns them (column-major, one stage per column)."""
+    N, nu = nmpc.N, nmpc.nu
+    nV = len(nmpc.starts) * nu
+    dV = np.asarray(z)[:nV].reshape(-1, nu)
+    Gz = (np.asarray(G) @ np.asarray(z)[:nV]).reshape(N, NX).T
+    Xn = np.array(X, dtype=float)
+    Xn[:, 0] = x_hat
+    Xn[:, 1:] = Xn[:, 1:] + ((np.asarray(Gd) + Gz) + np.asarray(c))
+    Un = np.clip(np.asarray(U) + dV[nmpc.block_of].T, np.asarray(lo)[:, None], np.asarray(hi)[:, None])
+    return Xn, Un
 
 
 def _place_row(row, b: int, nu: int, nV: int):

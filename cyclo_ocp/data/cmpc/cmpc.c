@@ -1,10 +1,12 @@
 /* cmpc: the step API of cmpc.h around the CasADi-generated functions of cmpc_gen.c
- * (cg_rti, cg_shift, cg_ekf_predict, cg_ekf_update). Written by cyclo_ocp; see cmpc.h. */
+ * (cg_rti: the QP data of one real-time iteration; cg_shift, cg_ekf_predict, cg_ekf_update)
+ * and the QP solver call of cmpc_qp.c. Written by cyclo_ocp; see cmpc.h. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include "cmpc.h"
 #include "cmpc_gen.h"
+#include "cmpc_qp.h"
 
 #define NX CMPC_NX
 #define NU CMPC_NU
@@ -12,6 +14,9 @@
 #define NP CMPC_NP
 #define NCP CMPC_NCP
 #define NZ CMPC_NZ
+#define QN CMPC_QP_VARIABLES
+#define QM (CMPC_QP_VARIABLES + CMPC_QP_ROWS)
+#define NV (CMPC_NB * CMPC_NU)
 
 /* ---- the QP solver's arena (cmpc_alloc.h): bump allocation, reset before each QP */
 static unsigned char* arena = 0;
@@ -25,6 +30,7 @@ void* cmpc_arena_alloc(size_t n) {
   return arena + start;
 }
 void cmpc_arena_free(void* p) { (void)p; }
+void cmpc_arena_reset(void) { arena_used = 0; }
 long cmpc_arena_high_water(void) { return (long)arena_hw; }
 
 typedef int (*cg_fn)(const casadi_real**, casadi_real**, casadi_int*, casadi_real*, int);
@@ -35,6 +41,10 @@ struct cmpc {
   double z[NZ], Pc[NZ * NZ];
   double Xn[NX * (NH + 1)], Un[NU * NH], u0[NU], cost, zn[NZ], Pn[NZ * NZ];
   double P[NP * NH], P_last[NP];
+  /* the QP of one step (rti_function's outputs) and DAQP's working set between the steps */
+  double qH[QN * QN], qg[QN], qAt[QN * CMPC_QP_ROWS], qlb[QM], qub[QM];
+  double Gd[NX * NH], cgap[NX * NH], G[NX * NH * NV], qz[QN];
+  int sense[QM], sense_tmp[QM], warm_ok, qp_iter;
   int fresh;
   int mem[4];
   const casadi_real** arg;
@@ -46,6 +56,8 @@ struct cmpc {
 static const int cp_slots[2 * (NCP > 0 ? NCP : 1)] = CMPC_CP_SLOTS;
 static const double lo0[NU] = CMPC_LO, hi0[NU] = CMPC_HI;
 static const double wmax0[NCP > 0 ? NCP : 1] = CMPC_OMEGA_MAX;
+static const int block_of[NH] = CMPC_BLOCK_OF;
+static const int qp_var_perm[QN] = CMPC_QP_VAR_PERM, qp_row_perm[CMPC_QP_ROWS] = CMPC_QP_ROW_PERM;
 
 static void work_size(int (*wk)(casadi_int*, casadi_int*, casadi_int*, casadi_int*),
                       casadi_int* a, casadi_int* r, casadi_int* i, casadi_int* w) {
@@ -101,6 +113,7 @@ double* cmpc_ekf_z(cmpc_t* c) { return c->z; }
 double* cmpc_ekf_P(cmpc_t* c) { return c->Pc; }
 
 void cmpc_initialise(cmpc_t* c, const double* x_hat, const double* u_guess) {
+  c->warm_ok = 0;
   for (int k = 0; k <= NH; ++k) memcpy(c->X + NX * k, x_hat, NX * sizeof(double));
   for (int i = 0; i < NU; ++i) c->u_prev[i] = u_guess ? u_guess[i] : 0.0;
   for (int k = 0; k < NH; ++k) {
@@ -121,12 +134,35 @@ static int all_finite(const double* v, int n) {
 int cmpc_rti(cmpc_t* c, const double* x_hat, const double* P, const double* Xref,
              const double* Uref, double* u, double* cost) {
   const double* b = c->bounds;
+  const double *lo = b, *hi = b + NU;
+  int flag;
   c->arg[0] = x_hat; c->arg[1] = c->X; c->arg[2] = c->U; c->arg[3] = c->u_prev;
   c->arg[4] = P; c->arg[5] = Xref; c->arg[6] = Uref;       /* NULL reads as zeros */
   c->arg[7] = b; c->arg[8] = b + NU; c->arg[9] = b + 2 * NU; c->arg[10] = b + 2 * NU + NCP;
-  c->res[0] = c->u0; c->res[1] = c->Xn; c->res[2] = c->Un; c->res[3] = &c->cost;
+  c->res[0] = c->qH; c->res[1] = c->qg; c->res[2] = c->qAt; c->res[3] = c->qlb; c->res[4] = c->qub;
+  c->res[5] = c->Gd; c->res[6] = c->cgap; c->res[7] = c->G; c->res[8] = &c->cost;
+  cg_rti(c->arg, c->res, c->iw, c->w, c->mem[0]);
   arena_used = 0;
-  if (cg_rti(c->arg, c->res, c->iw, c->w, c->mem[0])) return 1;       /* QP failed */
+  flag = cmpc_qp_solve(QN, QM, c->qH, c->qg, c->qAt, c->qlb, c->qub, c->sense,
+                       CMPC_QP_WARM_START && c->warm_ok, c->qz, &c->qp_iter);
+  c->warm_ok = flag == 1 && all_finite(c->qz, QN);
+  if (flag != 1) return 1;                                           /* QP failed */
+  if (!c->warm_ok) return 2;
+  /* the plan: X_{k+1} + (Gam_k dx0 + G_k dV) + c_k, the controls moved by their block's step */
+  memcpy(c->Xn, x_hat, NX * sizeof(double));
+  for (int k = 0; k < NH; ++k)
+    for (int i = 0; i < NX; ++i) {
+      int r = NX * k + i;
+      double gz = 0.0;
+      for (int j = 0; j < NV; ++j) gz += c->G[r + NX * NH * j] * c->qz[j];
+      c->Xn[NX * (k + 1) + i] = c->X[NX * (k + 1) + i] + ((c->Gd[r] + gz) + c->cgap[r]);
+    }
+  for (int k = 0; k < NH; ++k)
+    for (int i = 0; i < NU; ++i) {
+      double v = c->U[NU * k + i] + c->qz[NU * block_of[k] + i];
+      c->Un[NU * k + i] = v < lo[i] ? lo[i] : (v > hi[i] ? hi[i] : v);
+    }
+  memcpy(c->u0, c->Un, NU * sizeof(double));
   if (!all_finite(c->Xn, NX * (NH + 1)) || !all_finite(c->Un, NU * NH)) return 2;
   memcpy(c->X, c->Xn, sizeof c->X);
   memcpy(c->U, c->Un, sizeof c->U);
@@ -136,12 +172,22 @@ int cmpc_rti(cmpc_t* c, const double* x_hat, const double* P, const double* Xref
   return 0;
 }
 
+void cmpc_qp_shift(cmpc_t* c) {
+  if (!c->warm_ok) return;
+  for (int i = 0; i < QN; ++i) c->sense_tmp[i] = c->sense[qp_var_perm[i]];
+  for (int i = 0; i < CMPC_QP_ROWS; ++i) c->sense_tmp[QN + i] = c->sense[QN + qp_row_perm[i]];
+  memcpy(c->sense, c->sense_tmp, sizeof c->sense);
+}
+
+int cmpc_qp_iterations(const cmpc_t* c) { return c->qp_iter; }
+
 void cmpc_shift(cmpc_t* c, const double* p_last) {
   c->arg[0] = c->X; c->arg[1] = c->U; c->arg[2] = p_last;
   c->res[0] = c->Xn; c->res[1] = c->Un;
   cg_shift(c->arg, c->res, c->iw, c->w, c->mem[1]);
   memcpy(c->X, c->Xn, sizeof c->X);
   memcpy(c->U, c->Un, sizeof c->U);
+  cmpc_qp_shift(c);
 }
 
 void cmpc_ekf_reset(cmpc_t* c, const double* x0, const double* current) {

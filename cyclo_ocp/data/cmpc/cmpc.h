@@ -58,7 +58,11 @@ void cmpc_initialise(cmpc_t* c, const double* x_hat, const double* u_guess);
  * per stage); on success updates the plan and u_prev, writes u[NU] and the cost. */
 int cmpc_rti(cmpc_t* c, const double* x_hat, const double* P, const double* Xref,
              const double* Uref, double* u, double* cost);
-void cmpc_shift(cmpc_t* c, const double* p_last);
+void cmpc_shift(cmpc_t* c, const double* p_last);   /* and the QP's working set (cmpc_qp_shift) */
+/* The QP's working set moved by one sample, the start of the next QP when CMPC_QP_WARM_START. */
+void cmpc_qp_shift(cmpc_t* c);
+/* DAQP's active-set iterations in the last cmpc_rti. */
+int cmpc_qp_iterations(const cmpc_t* c);
 void cmpc_ekf_reset(cmpc_t* c, const double* x0, const double* current);
 void cmpc_ekf_update(cmpc_t* c, const double* y);
 void cmpc_ekf_predict(cmpc_t* c, const double* u, const double* p);

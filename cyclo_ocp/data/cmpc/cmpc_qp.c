@@ -14,6 +14,9 @@ static int solve_once(int n, int m, const double* H, const double* f, const doub
   DAQPWorkspace work = {0};
   DAQPResult res = {0};
   int flag, i;
+#ifdef CMPC_QP_BEFORE_SOLVE
+  CMPC_QP_BEFORE_SOLVE();
+#endif
   daqp_default_settings(&settings);
   settings.primal_tol = 1e-9;
   qp.n = n; qp.m = m; qp.ms = n;
