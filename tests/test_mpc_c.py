@@ -54,3 +54,73 @@ def test_export_command_writes_sources_and_refuses_converged_mode(tmp_path, caps
         assert (out / name).is_file(), name
     header = (out / "cmpc.h").read_text()
     assert "cmpc_step" in header and "cmpc_init" in header
+
+
+def _random_qp(rng, n=24, na=30):
+    Q = rng.standard_normal((n, n))
+    H = Q @ Q.T + n * np.eye(n)
+    A = rng.standard_normal((na, n))
+    g = 10.0 * rng.standard_normal(n)
+    return H, g, A, -np.ones(na), np.ones(na), -0.5 * np.ones(n), 0.5 * np.ones(n)
+
+
+def test_direct_daqp_is_casadis_daqp_and_a_warm_start_keeps_the_minimiser():
+    """DenseQP (DAQP 0.5.0 through cmpc_qp.c) against CasADi's conic('daqp') on the same QP;
+    a warm start from the last working set: the same minimiser in fewer iterations."""
+    import casadi as ca
+
+    from cyclo_ocp.nmpc import daqp_qp
+
+    fn = daqp_qp.load()
+    if fn is None:
+        pytest.skip("DAQP could not be built")
+    rng = np.random.default_rng(3)
+    H, g, A, lba, uba, lbx, ubx = _random_qp(rng)
+    n, na = A.shape[1], A.shape[0]
+    conic = ca.conic("q", "daqp", {"h": ca.Sparsity.dense(n, n), "a": ca.Sparsity.dense(na, n)},
+                     {"error_on_fail": False})
+    ref = np.array(conic(h=H, g=g, a=A, lba=lba, uba=uba, lbx=lbx, ubx=ubx)["x"]).ravel()
+    qp = daqp_qp.DenseQP(n, na, fn, warm=True)
+    ok, z, status = qp.solve(H, g, A, lba, uba, lbx, ubx)
+    assert ok and status == "EXIT_OPTIMAL"
+    assert np.max(np.abs(z - ref)) < 1e-12
+    cold_iter = qp.iterations
+    n_active = int(np.sum(qp.sense & daqp_qp.SENSE_ACTIVE))
+    assert n_active >= 5          # the bounds bind: a warm start has something to keep
+    # the next "sample": the same QP moved a little; warm from the working set against cold
+    g2 = g + 0.01 * rng.standard_normal(n)
+    ok, z_warm, _ = qp.solve(H, g2, A, lba, uba, lbx, ubx)
+    warm_iter = qp.iterations
+    cold = daqp_qp.DenseQP(n, na, fn, warm=False)
+    ok2, z_cold, _ = cold.solve(H, g2, A, lba, uba, lbx, ubx)
+    assert ok and ok2
+    assert np.max(np.abs(z_warm - z_cold)) < 1e-9
+    assert warm_iter < cold.iterations and cold.iterations >= cold_iter // 2
+
+
+def test_warm_started_loop_flies_the_cold_loop():
+    """mpc.qp_warm_start on the shipped problem, Python backend: the controls of the cold
+    loop to 1e-6 (the QP's minimiser is unique), fewer DAQP iterations in all."""
+    from cyclo_ocp.nmpc import scenario
+    from cyclo_ocp.spec.loading import load_problem
+
+    runs = {}
+    for warm in (False, True):
+        problem = load_problem(PROBLEM, ["mpc.duration_s=2.0", "mpc.settling_s=0", f"mpc.qp_warm_start={warm}"])
+        parts = scenario.build_loop(problem, str(PROBLEM))
+        ctl = parts.controller
+        if ctl.dqp is None:
+            pytest.skip("DAQP could not be built")
+        iters, control = [], ctl.control
+
+        def counted(*a, control=control, ctl=ctl, iters=iters):
+            out = control(*a)
+            iters.append(ctl.dqp.iterations)
+            return out
+        ctl.control = counted
+        runs[warm] = (scenario.run_parts(parts), sum(iters))
+    (cold, it_cold), (warm, it_warm) = runs[False], runs[True]
+    assert cold.solver_failures == warm.solver_failures == 0
+    assert np.max(np.abs(cold.uc)) > 1.0
+    assert np.max(np.abs(warm.uc - cold.uc)) < 1e-6
+    assert it_warm < it_cold

@@ -145,7 +145,8 @@ def _compile_jobs(src: Path, flags) -> list[tuple[list[str], Path]]:
     jobs = []
     for c_file in sorted(src.glob("cmpc_gen_*.c")) + [src / "cmpc.c"]:
         obj = c_file.with_suffix(".o")
-        jobs.append(([cc, *flags, "-fPIC", f"-I{src}", f"-I{src / 'daqp' / 'include'}", "-c", str(c_file),
+        extra = QP_EXTRA_FLAGS if c_file.name == "cmpc.c" else ()    # its Hessian product: small, hot
+        jobs.append(([cc, *flags, *extra, "-fPIC", f"-I{src}", f"-I{src / 'daqp' / 'include'}", "-c", str(c_file),
                       "-o", str(obj)], obj))
     for c_file in sorted((src / "daqp" / "src").glob("*.c")) + [src / "cmpc_qp.c"]:
         obj = c_file.with_suffix(".o")

@@ -11,7 +11,8 @@ QP data, ``NMPC.prepare`` and ``NMPC._solve_qp`` before the solve)::
 
     (x_hat[12], X[12 x N+1], U[nu x N], u_prev[nu], P[np x N], Xref[12 x N], Uref[nu x N],
      lo[nu], hi[nu], omega_max[n_cp], health[n_cp])
-        -> (H[nz x nz], g[nz], At[nz x nc] (the rows' matrix transposed: row-major A),
+        -> (M[(12 + 1) N x nV], Hc[nz x nz] (the Hessian is Hc + M'M on the moves: :func:`hessian`),
+            g[nz], At[nz x nc] (the rows' matrix transposed: row-major A),
             lb[nz + nc], ub[nz + nc] (bounds, then rows), Gam dx0[12 x N], c[12 x N],
             G[12 N x nV], cost)
 
@@ -133,7 +134,9 @@ def rti_function(nmpc, name: str = "cmpc_rti") -> ca.Function:
     rr = ca.DM(C["Sr"]) * ca.vec(dU_rows)
     g_u = ca.vec(ca.reshape(ca.DM(C["Su"]) * ru, nu, N) @ ca.DM(C["Sblk"]))
     Mt = M.T
-    H = ca.diagcat(Mt @ M + ca.DM(C["H_const"]), s.w_slack * ca.DM.eye(nmpc.n_slack))
+    # the Hessian is M'M + Hc; the product (the step's largest, 260 x 77 for station keeping)
+    # is left to cmpc.c's dense loop (CasADi's generated sparse product took a third of the step)
+    Hc = ca.diagcat(ca.DM(C["H_const"]), s.w_slack * ca.DM.eye(nmpc.n_slack))
     # ---- feedback: the new estimate enters the gradient and the soft rows
     dx0 = x_hat - X[:, 0]
     dx0 = ca.vertcat(dx0[0:5], ca.remainder(dx0[5], 2 * math.pi), dx0[6:])
@@ -146,10 +149,20 @@ def rti_function(nmpc, name: str = "cmpc_rti") -> ca.Function:
     Gd = ca.horzcat(*[Gam[k] @ dx0 for k in range(N)])
     Cs = ca.horzcat(*c)
     Gs = ca.densify(ca.vertcat(*G))
-    return ca.Function(name, ins, [ca.densify(H), g, ca.densify(Aqp.T), ca.vertcat(lbx, lba), ca.vertcat(ubx, uba),
-                                   Gd, Cs, Gs, cost],
+    return ca.Function(name, ins, [ca.densify(M), ca.densify(ca.MX(Hc)), g, ca.densify(Aqp.T), ca.vertcat(lbx, lba),
+                                   ca.vertcat(ubx, uba), Gd, Cs, Gs, cost],
                        ["x_hat", "X", "U", "u_prev", "P", "Xref", "Uref", "lo", "hi", "omega_max", "health"],
-                       ["H", "g", "At", "lb", "ub", "Gd", "c", "G", "cost"])
+                       ["M", "Hc", "g", "At", "lb", "ub", "Gd", "c", "G", "cost"])
+
+
+def hessian(M, Hc) -> np.ndarray:
+    """The QP's Hessian from :func:`rti_function`'s ``M`` and ``Hc``: ``Hc`` plus ``M'M`` on
+    the control moves (``cmpc_rti`` forms it in C)."""
+    M = np.asarray(M)
+    H = np.array(Hc, dtype=float)
+    nV = M.shape[1]
+    H[:nV, :nV] += M.T @ M
+    return H
 
 
 def plan_update(nmpc, X, U, x_hat, lo, hi, Gd, c, G, z):

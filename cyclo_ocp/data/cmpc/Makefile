@@ -13,6 +13,9 @@ all: libcmpc.so libcmpc.a
 daqp/src/%.o: daqp/src/%.c
 	$(CC) $(CFLAGS) $(QP_CFLAGS) -fPIC -Idaqp/include -include cmpc_alloc.h -c $< -o $@
 
+cmpc.o: cmpc.c
+	$(CC) $(CFLAGS) $(QP_CFLAGS) -fPIC -I. -Idaqp/include -c $< -o $@
+
 cmpc_qp.o: cmpc_qp.c
 	$(CC) $(CFLAGS) $(QP_CFLAGS) -fPIC -I. -Idaqp/include -include cmpc_alloc.h -c $< -o $@
 

@@ -17,6 +17,7 @@
 #define QN CMPC_QP_VARIABLES
 #define QM (CMPC_QP_VARIABLES + CMPC_QP_ROWS)
 #define NV (CMPC_NB * CMPC_NU)
+#define NM ((NX + 1) * NH)        /* rows of the least-squares residuals' condensed Jacobian */
 
 /* ---- the QP solver's arena (cmpc_alloc.h): bump allocation, reset before each QP */
 static unsigned char* arena = 0;
@@ -42,7 +43,7 @@ struct cmpc {
   double Xn[NX * (NH + 1)], Un[NU * NH], u0[NU], cost, zn[NZ], Pn[NZ * NZ];
   double P[NP * NH], P_last[NP];
   /* the QP of one step (rti_function's outputs) and DAQP's working set between the steps */
-  double qH[QN * QN], qg[QN], qAt[QN * CMPC_QP_ROWS], qlb[QM], qub[QM];
+  double qM[NM * NV], qH[QN * QN], qg[QN], qAt[QN * CMPC_QP_ROWS], qlb[QM], qub[QM];
   double Gd[NX * NH], cgap[NX * NH], G[NX * NH * NV], qz[QN];
   int sense[QM], sense_tmp[QM], warm_ok, qp_iter;
   int fresh;
@@ -139,9 +140,18 @@ int cmpc_rti(cmpc_t* c, const double* x_hat, const double* P, const double* Xref
   c->arg[0] = x_hat; c->arg[1] = c->X; c->arg[2] = c->U; c->arg[3] = c->u_prev;
   c->arg[4] = P; c->arg[5] = Xref; c->arg[6] = Uref;       /* NULL reads as zeros */
   c->arg[7] = b; c->arg[8] = b + NU; c->arg[9] = b + 2 * NU; c->arg[10] = b + 2 * NU + NCP;
-  c->res[0] = c->qH; c->res[1] = c->qg; c->res[2] = c->qAt; c->res[3] = c->qlb; c->res[4] = c->qub;
-  c->res[5] = c->Gd; c->res[6] = c->cgap; c->res[7] = c->G; c->res[8] = &c->cost;
+  c->res[0] = c->qM; c->res[1] = c->qH; c->res[2] = c->qg; c->res[3] = c->qAt; c->res[4] = c->qlb;
+  c->res[5] = c->qub; c->res[6] = c->Gd; c->res[7] = c->cgap; c->res[8] = c->G; c->res[9] = &c->cost;
   cg_rti(c->arg, c->res, c->iw, c->w, c->mem[0]);
+  /* H = Hc + M'M on the moves: dot products of M's (contiguous) columns, the upper half mirrored */
+  for (int j = 0; j < NV; ++j)
+    for (int i = 0; i <= j; ++i) {
+      const double *mi = c->qM + NM * i, *mj = c->qM + NM * j;
+      double s = 0.0;
+      for (int r = 0; r < NM; ++r) s += mi[r] * mj[r];
+      c->qH[i + QN * j] += s;
+      if (i != j) c->qH[j + QN * i] += s;
+    }
   arena_used = 0;
   flag = cmpc_qp_solve(QN, QM, c->qH, c->qg, c->qAt, c->qlb, c->qub, c->sense,
                        CMPC_QP_WARM_START && c->warm_ok, c->qz, &c->qp_iter);
