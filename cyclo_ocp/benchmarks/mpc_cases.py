@@ -223,5 +223,132 @@ def bench_mpc_station_keeping(duration_s: float = 30.0, peer_steps: int = 10) ->
     return out
 
 
+class _StepVariants:
+    """Wraps the Python controller's ``control``: on every step of the loop each variant runs
+    the same step from the same plan and inputs, in an order rotated step by step; the
+    ``default`` variant's result is the one applied.
+
+    Variants: ``legacy``, the step as it was before the direct QP (CasADi's conic('daqp') with
+    its numpy -> DM conversions, the linearisation's outputs converted from DM: the same
+    iterates, bit for bit); ``default``; ``warm`` (``mpc.qp_warm_start``, its own working set,
+    shifted each step); ``frozen`` (``mpc.sensitivities: frozen``, its own linearisation);
+    ``c`` (the C library, when it builds)."""
+
+    def __init__(self, parts, with_c: bool = True):
+        from ..nmpc import daqp_qp
+
+        self.py = parts.controller
+        self.orig = self.py.control
+        self.variants = ["legacy", "default"]
+        self.warm_qp = None
+        if self.py.dqp is not None:
+            self.warm_qp = daqp_qp.DenseQP(self.py.nzv, self.py.ncv, self.py.dqp.fn, warm=True)
+            self.variants.append("warm")
+        self.frozen_lin = self._frozen_lin(parts)
+        self.variants.append("frozen")
+        self.c = None
+        if with_c:
+            try:
+                from ..nmpc.c_backend import c_parts
+                from ..nmpc.export import EXPORT_FLAGS
+                from ..ocp.jit import jit_flags
+
+                self.c, _, self.build = c_parts(self.py, parts.ekf, jit_flags(EXPORT_FLAGS))
+                self.c._started = True
+                self.variants.append("c")
+            except (RuntimeError, OSError) as exc:
+                self.build = {"c_library": f"skipped: {str(exc).splitlines()[0][:120]}"}
+        self.times = {v: [] for v in self.variants}
+        self.du = {v: [] for v in self.variants}
+        self.py.control = self
+        self.k = 0
+
+    @staticmethod
+    def _frozen_lin(parts):
+        from dataclasses import replace
+
+        from ..nmpc.prediction import _stage_lin
+
+        pm = parts.pm
+        frozen = replace(pm, settings=replace(pm.settings, sensitivities="frozen"))
+        return _stage_lin(frozen).map(parts.controller.N)
+
+    def _run(self, v, plan, args):
+        py = self.py
+        t0 = time.perf_counter()
+        if v == "c":
+            c = self.c
+            c._X[:], c._U[:], c.u_prev = plan
+            if self.k:
+                c.c.lib.cmpc_qp_shift(c.c.ctx)
+            c.lo[:], c.hi[:] = py.lo, py.hi
+            c.omega_max[:], c.health[:] = py.omega_max, py.health
+            t0 = time.perf_counter()
+            u, _ = c.control(*args)
+            return u, time.perf_counter() - t0
+        py.X[:], py.U[:], py.u_prev = plan[0].copy(), plan[1].copy(), plan[2].copy()
+        saved = (py.dqp, py._lin_eval, py.lin, py._lin_buf if hasattr(py, "_lin_buf") else None)
+        if v == "legacy":
+            py.dqp, py._lin_eval = None, None
+        elif v == "warm":
+            if self.k:
+                self.warm_qp.shift(py._var_perm, py._row_perm)
+            py.dqp = self.warm_qp
+        elif v == "frozen":
+            py.lin, py._lin_eval = self.frozen_lin, None
+        try:
+            t0 = time.perf_counter()
+            u, info = self.orig(*args)
+            dt = time.perf_counter() - t0
+        finally:
+            py.dqp, py._lin_eval, py.lin = saved[0], saved[1], saved[2]
+        return (u, info), dt
+
+    def __call__(self, x_hat, P, Xref, Uref=None):
+        py = self.py
+        plan = (py.X.copy(), py.U.copy(), py.u_prev.copy())
+        order = self.variants[self.k % len(self.variants):] + self.variants[:self.k % len(self.variants)]
+        results, applied = {}, None
+        for v in order:
+            out, dt = self._run(v, plan, (x_hat, P, Xref, Uref))
+            self.times[v].append(dt)
+            results[v] = out if v == "c" else out[0]
+            if v == "default":
+                applied = (out, (py.X.copy(), py.U.copy(), py.u_prev.copy()))
+        (u, info), after = applied
+        py.X[:], py.U[:], py.u_prev = after
+        for v, uv in results.items():
+            if u is not None and uv is not None:
+                self.du[v].append(float(np.max(np.abs(uv - u))))
+        self.k += 1
+        return u, info
+
+
+def bench_mpc_step_variants(duration_s: float = 30.0, with_c: bool = True) -> dict:
+    """The NMPC step's variants on the same loop, step by step (:class:`_StepVariants`):
+    medians, per-step ratios to ``default`` and the largest control difference from it.
+    One command: ``python -m cyclo_ocp.bench mpc_step_variants``."""
+    import os
+
+    from ..nmpc import scenario
+    from .interleave import spread
+
+    parts = _parts(duration_s)
+    shadow = _StepVariants(parts, with_c)
+    load0 = os.getloadavg()
+    scenario.run_parts(parts)
+    out = {"case": "mpc_station_keeping_N20_dt0.25_variants", "variants": ",".join(shadow.variants),
+           "load_1min_before": load0[0], "load_1min_after": os.getloadavg()[0], **shadow.build}
+    ms = {v: np.asarray(t[1:]) * 1e3 for v, t in shadow.times.items()}
+    for v, t in ms.items():
+        out[f"{v}_step_median_ms"] = float(np.median(t))
+        out[f"{v}_step_p95_ms"] = float(np.percentile(t, 95))
+        out[f"{v}_max_control_difference"] = float(max(shadow.du[v])) if shadow.du[v] else float("nan")
+        if v != "default":
+            out.update(spread(t / ms["default"], f"{v}_over_default"))
+    out["target_python_median_ms"], out["target_c_median_ms"], out["target_c_over_python"] = 5.0, 1.0, 0.3
+    return out
+
+
 def bench_cases() -> dict:
-    return {"mpc_station_keeping": bench_mpc_station_keeping}
+    return {"mpc_station_keeping": bench_mpc_station_keeping, "mpc_step_variants": bench_mpc_step_variants}

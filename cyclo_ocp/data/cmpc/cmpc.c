@@ -43,7 +43,7 @@ struct cmpc {
   double Xn[NX * (NH + 1)], Un[NU * NH], u0[NU], cost, zn[NZ], Pn[NZ * NZ];
   double P[NP * NH], P_last[NP];
   /* the QP of one step (rti_function's outputs) and DAQP's working set between the steps */
-  double qM[NM * NV], qH[QN * QN], qg[QN], qAt[QN * CMPC_QP_ROWS], qlb[QM], qub[QM];
+  double qM[NM * NV], qMr[NV], qH[QN * QN], qg[QN], qAt[QN * CMPC_QP_ROWS], qlb[QM], qub[QM];
   double Gd[NX * NH], cgap[NX * NH], G[NX * NH * NV], qz[QN];
   int sense[QM], sense_tmp[QM], warm_ok, qp_iter;
   int fresh;
@@ -143,15 +143,20 @@ int cmpc_rti(cmpc_t* c, const double* x_hat, const double* P, const double* Xref
   c->res[0] = c->qM; c->res[1] = c->qH; c->res[2] = c->qg; c->res[3] = c->qAt; c->res[4] = c->qlb;
   c->res[5] = c->qub; c->res[6] = c->Gd; c->res[7] = c->cgap; c->res[8] = c->G; c->res[9] = &c->cost;
   cg_rti(c->arg, c->res, c->iw, c->w, c->mem[0]);
-  /* H = Hc + M'M on the moves: dot products of M's (contiguous) columns, the upper half mirrored */
-  for (int j = 0; j < NV; ++j)
-    for (int i = 0; i <= j; ++i) {
-      const double *mi = c->qM + NM * i, *mj = c->qM + NM * j;
-      double s = 0.0;
-      for (int r = 0; r < NM; ++r) s += mi[r] * mj[r];
-      c->qH[i + QN * j] += s;
-      if (i != j) c->qH[j + QN * i] += s;
+  /* H = Hc + M'M on the moves, row by row of M (each an update of the upper half whose
+   * inner loop runs along contiguous memory and vectorises), then mirrored */
+  for (int r = 0; r < NM; ++r) {
+    double* row = c->qMr;
+    for (int i = 0; i < NV; ++i) row[i] = c->qM[r + NM * i];
+    for (int j = 0; j < NV; ++j) {
+      const double a = row[j];
+      double* hj = c->qH + QN * j;
+      if (a == 0.0) continue;        /* M is block-lower-triangular: about half its entries are 0 */
+      for (int i = 0; i <= j; ++i) hj[i] += a * row[i];
     }
+  }
+  for (int j = 0; j < NV; ++j)
+    for (int i = 0; i < j; ++i) c->qH[j + QN * i] = c->qH[i + QN * j];
   arena_used = 0;
   flag = cmpc_qp_solve(QN, QM, c->qH, c->qg, c->qAt, c->qlb, c->qub, c->sense,
                        CMPC_QP_WARM_START && c->warm_ok, c->qz, &c->qp_iter);
