@@ -259,6 +259,7 @@ class _StepVariants:
             except (RuntimeError, OSError) as exc:
                 self.build = {"c_library": f"skipped: {str(exc).splitlines()[0][:120]}"}
         self.times = {v: [] for v in self.variants}
+        self.cpu = {v: [] for v in self.variants}
         self.du = {v: [] for v in self.variants}
         self.py.control = self
         self.k = 0
@@ -283,9 +284,9 @@ class _StepVariants:
                 c.c.lib.cmpc_qp_shift(c.c.ctx)
             c.lo[:], c.hi[:] = py.lo, py.hi
             c.omega_max[:], c.health[:] = py.omega_max, py.health
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.thread_time()
             u, _ = c.control(*args)
-            return u, time.perf_counter() - t0
+            return u, (time.perf_counter() - t0, time.thread_time() - c0)
         py.X[:], py.U[:], py.u_prev = plan[0].copy(), plan[1].copy(), plan[2].copy()
         saved = (py.dqp, py._lin_eval, py.lin, py._lin_buf if hasattr(py, "_lin_buf") else None)
         if v == "legacy":
@@ -297,9 +298,9 @@ class _StepVariants:
         elif v == "frozen":
             py.lin, py._lin_eval = self.frozen_lin, None
         try:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.thread_time()
             u, info = self.orig(*args)
-            dt = time.perf_counter() - t0
+            dt = (time.perf_counter() - t0, time.thread_time() - c0)
         finally:
             py.dqp, py._lin_eval, py.lin = saved[0], saved[1], saved[2]
         return (u, info), dt
@@ -310,8 +311,9 @@ class _StepVariants:
         order = self.variants[self.k % len(self.variants):] + self.variants[:self.k % len(self.variants)]
         results, applied = {}, None
         for v in order:
-            out, dt = self._run(v, plan, (x_hat, P, Xref, Uref))
+            out, (dt, cpu) = self._run(v, plan, (x_hat, P, Xref, Uref))
             self.times[v].append(dt)
+            self.cpu[v].append(cpu)
             results[v] = out if v == "c" else out[0]
             if v == "default":
                 applied = (out, (py.X.copy(), py.U.copy(), py.u_prev.copy()))
@@ -339,13 +341,20 @@ def bench_mpc_step_variants(duration_s: float = 30.0, with_c: bool = True) -> di
     scenario.run_parts(parts)
     out = {"case": "mpc_station_keeping_N20_dt0.25_variants", "variants": ",".join(shadow.variants),
            "load_1min_before": load0[0], "load_1min_after": os.getloadavg()[0], **shadow.build}
+    # wall time, and the thread's CPU time (on a shared machine the wall time includes the
+    # waits for a core; the CPU time is what the step costs)
     ms = {v: np.asarray(t[1:]) * 1e3 for v, t in shadow.times.items()}
+    cpu = {v: np.asarray(t[1:]) * 1e3 for v, t in shadow.cpu.items()}
     for v, t in ms.items():
         out[f"{v}_step_median_ms"] = float(np.median(t))
         out[f"{v}_step_p95_ms"] = float(np.percentile(t, 95))
+        out[f"{v}_step_cpu_median_ms"] = float(np.median(cpu[v]))
         out[f"{v}_max_control_difference"] = float(max(shadow.du[v])) if shadow.du[v] else float("nan")
         if v != "default":
             out.update(spread(t / ms["default"], f"{v}_over_default"))
+            out[f"{v}_over_default_cpu_median"] = float(np.median(cpu[v] / cpu["default"]))
+    for key in [k for k in out if k.endswith("_all")]:
+        del out[key]                      # the per-step lists: long; the quartiles say enough
     out["target_python_median_ms"], out["target_c_median_ms"], out["target_c_over_python"] = 5.0, 1.0, 0.3
     return out
 
