@@ -105,7 +105,7 @@ def config_header(nmpc, ekf) -> str:
         f"#define CMPC_NB {len(nmpc.starts)}            /* control blocks (move blocking) */",
         f"#define CMPC_BLOCK_OF {_c_array(nmpc.block_of, None)}   /* the block of each stage */",
         f"#define CMPC_QP_WARM_START {int(bool(nmpc.s.qp_warm_start))}   /* mpc.qp_warm_start */",
-        f"#define CMPC_QP_VAR_PERM {_c_array(nmpc._var_perm, None)}   /* warm start: where each bound's state comes from */",
+        f"#define CMPC_QP_VAR_PERM {_c_array(nmpc._var_perm, None)}   /* warm start: each bound's source */",
         f"#define CMPC_QP_ROW_PERM {_c_array(nmpc._row_perm, None)}   /* ... and each row's */",
         "#endif", ""]
     return "\n".join(lines)

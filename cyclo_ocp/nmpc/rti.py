@@ -1,10 +1,11 @@
 """The real-time iteration and the EKF as CasADi Functions: what the C library is made of.
 
 :class:`~cyclo_ocp.nmpc.controller.NMPC` runs its step in numpy; this module writes the
-same step as symbolic CasADi Functions (MX graphs calling the model's SX functions), which CasADi's code generator turns into C (:mod:`cyclo_ocp.nmpc.export`)
-and which can also be evaluated from Python for checks. Everything fixed by the settings
-(weights, blocking, constraint rows) is a constant of the graph; everything that changes
-between samples or at a fault is an input.
+same step as symbolic CasADi Functions (MX graphs calling the model's SX functions), which
+CasADi's code generator turns into C (:mod:`cyclo_ocp.nmpc.export`) and which can also be
+evaluated from Python for checks. Everything fixed by the settings (weights, blocking,
+constraint rows) is a constant of the graph; everything that changes between samples or at
+a fault is an input.
 
 ``rti_function(nmpc)``, one Gauss-Newton step up to its QP (preparation and the feedback's
 QP data, ``NMPC.prepare`` and ``NMPC._solve_qp`` before the solve)::
@@ -108,8 +109,9 @@ def rti_function(nmpc, name: str = "cmpc_rti") -> ca.Function:
     jd = ca.vertcat(ca.DM.ones(5, N), ca.cos(0.5 * dpsi), ca.DM.ones(6, N))
     Wt = ca.DM(C["W"].T)
     rx, jx = Wt * e, Wt * jd
-    Mx = ca.vertcat(*[ca.diag(jx[:, k]) @ G[k] for k in range(N)])
-    Mx0 = ca.vertcat(*[ca.diag(jx[:, k]) @ Gam[k] for k in range(N)])
+    # row scaling as an elementwise product (a diagonal matrix product is a generic sparse one in C)
+    Mx = ca.vertcat(*[G[k] * ca.repmat(jx[:, k], 1, nV) for k in range(N)])
+    Mx0 = ca.vertcat(*[Gam[k] * ca.repmat(jx[:, k], 1, NX) for k in range(N)])
     r0x = ca.vertcat(*[rx[:, k] + jx[:, k] * c[k] for k in range(N)])
     sp = math.sqrt(s.w_power * s.sample_time_s) / 100.0
     dPxk = [dPx[:, k * NX:(k + 1) * NX] for k in range(N)]
