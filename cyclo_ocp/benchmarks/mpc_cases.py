@@ -232,7 +232,7 @@ class _StepVariants:
     its numpy -> DM conversions, the linearisation's outputs converted from DM: the same
     iterates, bit for bit); ``default``; ``warm`` (``mpc.qp_warm_start``, its own working set,
     shifted each step); ``frozen`` (``mpc.sensitivities: frozen``, its own linearisation);
-    ``c`` (the C library, when it builds)."""
+    ``c`` and ``c_warm`` (the C library, when it builds, cold and warm-started)."""
 
     def __init__(self, parts, with_c: bool = True):
         from ..nmpc import daqp_qp
@@ -255,7 +255,10 @@ class _StepVariants:
 
                 self.c, _, self.build = c_parts(self.py, parts.ekf, jit_flags(EXPORT_FLAGS))
                 self.c._started = True
-                self.variants.append("c")
+                self.c_warm, _, _ = c_parts(self.py, parts.ekf, jit_flags(EXPORT_FLAGS))   # its own context
+                self.c_warm._started = True
+                self.c_warm.c.lib.cmpc_set_qp_warm_start(self.c_warm.c.ctx, 1)
+                self.variants += ["c", "c_warm"]
             except (RuntimeError, OSError) as exc:
                 self.build = {"c_library": f"skipped: {str(exc).splitlines()[0][:120]}"}
         self.times = {v: [] for v in self.variants}
@@ -277,8 +280,8 @@ class _StepVariants:
     def _run(self, v, plan, args):
         py = self.py
         t0 = time.perf_counter()
-        if v == "c":
-            c = self.c
+        if v in ("c", "c_warm"):
+            c = self.c if v == "c" else self.c_warm
             c._X[:], c._U[:], c.u_prev = plan
             if self.k:
                 c.c.lib.cmpc_qp_shift(c.c.ctx)
@@ -314,7 +317,7 @@ class _StepVariants:
             out, (dt, cpu) = self._run(v, plan, (x_hat, P, Xref, Uref))
             self.times[v].append(dt)
             self.cpu[v].append(cpu)
-            results[v] = out if v == "c" else out[0]
+            results[v] = out if v.startswith("c") else out[0]
             if v == "default":
                 applied = (out, (py.X.copy(), py.U.copy(), py.u_prev.copy()))
         (u, info), after = applied

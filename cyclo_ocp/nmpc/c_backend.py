@@ -47,6 +47,7 @@ class CLibrary:
         lib.cmpc_qp_shift.argtypes = [ctypes.c_void_p]
         lib.cmpc_qp_iterations.restype = ctypes.c_int
         lib.cmpc_qp_iterations.argtypes = [ctypes.c_void_p]
+        lib.cmpc_set_qp_warm_start.argtypes = [ctypes.c_void_p, ctypes.c_int]
         lib.cmpc_ekf_reset.argtypes = [ctypes.c_void_p, _D, _D]
         lib.cmpc_ekf_update.argtypes = [ctypes.c_void_p, _D]
         lib.cmpc_ekf_predict.argtypes = [ctypes.c_void_p, _D, _D]

@@ -45,7 +45,7 @@ struct cmpc {
   /* the QP of one step (rti_function's outputs) and DAQP's working set between the steps */
   double qM[NM * NV], qMr[NV], qH[QN * QN], qg[QN], qAt[QN * CMPC_QP_ROWS], qlb[QM], qub[QM];
   double Gd[NX * NH], cgap[NX * NH], G[NX * NH * NV], qz[QN];
-  int sense[QM], sense_tmp[QM], warm_ok, qp_iter;
+  int sense[QM], sense_tmp[QM], warm, warm_ok, qp_iter;
   int fresh;
   int mem[4];
   const casadi_real** arg;
@@ -97,6 +97,7 @@ cmpc_t* cmpc_init(void) {
   memcpy(c->bounds + NU, hi0, sizeof hi0);
   memcpy(c->bounds + 2 * NU, wmax0, NCP * sizeof(double));
   for (int k = 0; k < NCP; ++k) c->bounds[2 * NU + NCP + k] = 1.0;
+  c->warm = CMPC_QP_WARM_START;
   return c;
 }
 
@@ -159,7 +160,7 @@ int cmpc_rti(cmpc_t* c, const double* x_hat, const double* P, const double* Xref
     for (int i = 0; i < j; ++i) c->qH[j + QN * i] = c->qH[i + QN * j];
   arena_used = 0;
   flag = cmpc_qp_solve(QN, QM, c->qH, c->qg, c->qAt, c->qlb, c->qub, c->sense,
-                       CMPC_QP_WARM_START && c->warm_ok, c->qz, &c->qp_iter);
+                       c->warm && c->warm_ok, c->qz, &c->qp_iter);
   c->warm_ok = flag == 1 && all_finite(c->qz, QN);
   if (flag != 1) return 1;                                           /* QP failed */
   if (!c->warm_ok) return 2;
@@ -195,6 +196,8 @@ void cmpc_qp_shift(cmpc_t* c) {
 }
 
 int cmpc_qp_iterations(const cmpc_t* c) { return c->qp_iter; }
+
+void cmpc_set_qp_warm_start(cmpc_t* c, int on) { c->warm = on != 0; }
 
 void cmpc_shift(cmpc_t* c, const double* p_last) {
   c->arg[0] = c->X; c->arg[1] = c->U; c->arg[2] = p_last;

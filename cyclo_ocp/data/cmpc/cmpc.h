@@ -61,6 +61,8 @@ int cmpc_rti(cmpc_t* c, const double* x_hat, const double* P, const double* Xref
 void cmpc_shift(cmpc_t* c, const double* p_last);   /* and the QP's working set (cmpc_qp_shift) */
 /* The QP's working set moved by one sample, the start of the next QP when CMPC_QP_WARM_START. */
 void cmpc_qp_shift(cmpc_t* c);
+/* Warm-start the QP (1) or not (0); the default is CMPC_QP_WARM_START (mpc.qp_warm_start). */
+void cmpc_set_qp_warm_start(cmpc_t* c, int on);
 /* DAQP's active-set iterations in the last cmpc_rti. */
 int cmpc_qp_iterations(const cmpc_t* c);
 void cmpc_ekf_reset(cmpc_t* c, const double* x0, const double* current);
