@@ -107,6 +107,8 @@ def config_header(nmpc, ekf) -> str:
         f"#define CMPC_QP_WARM_START {int(bool(nmpc.s.qp_warm_start))}   /* mpc.qp_warm_start */",
         f"#define CMPC_QP_VAR_PERM {_c_array(nmpc._var_perm, None)}   /* warm start: each bound's source */",
         f"#define CMPC_QP_ROW_PERM {_c_array(nmpc._row_perm, None)}   /* ... and each row's */",
+        f"#define CMPC_QP_FIXED_ROWS {nmpc.A_fixed_v.shape[0]}   /* octagon and rate rows, then the soft rows */",
+        f"#define CMPC_A_FIXED {_c_array(nmpc.A_fixed_v.ravel(), '{:.17g}')}   /* their matrix, row-major */",
         "#endif", ""]
     return "\n".join(lines)
 

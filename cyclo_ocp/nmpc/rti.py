@@ -12,8 +12,9 @@ QP data, ``NMPC.prepare`` and ``NMPC._solve_qp`` before the solve)::
 
     (x_hat[12], X[12 x N+1], U[nu x N], u_prev[nu], P[np x N], Xref[12 x N], Uref[nu x N],
      lo[nu], hi[nu], omega_max[n_cp], health[n_cp])
-        -> (M[(12 + 1) N x nV], Hc[nz x nz] (the Hessian is Hc + M'M on the moves: :func:`hessian`),
-            g[nz], At[nz x nc] (the rows' matrix transposed: row-major A),
+        -> (M[(12 + 1) N x nV], Hc[nz x nz], v[(12 + 1) N], g_rest[nz] (the Hessian is Hc + M'M
+            and the gradient M'v + g_rest on the moves: :func:`qp_data`), Ast[nz x n_soft] (the
+            soft tilt rows transposed: row-major; the fixed rows are constants),
             lb[nz + nc], ub[nz + nc] (bounds, then rows), Gam dx0[12 x N], c[12 x N],
             G[12 N x nV], cost)
 
@@ -135,36 +136,39 @@ def rti_function(nmpc, name: str = "cmpc_rti") -> ca.Function:
     dU_rows = ca.horzcat(U[:, 0] - u_prev, U[:, 1:] - U[:, :-1]) if N > 1 else U[:, 0] - u_prev
     rr = ca.DM(C["Sr"]) * ca.vec(dU_rows)
     g_u = ca.vec(ca.reshape(ca.DM(C["Su"]) * ru, nu, N) @ ca.DM(C["Sblk"]))
-    Mt = M.T
-    # the Hessian is M'M + Hc; the product (the step's largest, 260 x 77 for station keeping)
-    # is left to cmpc.c's dense loop (CasADi's generated sparse product took a third of the step)
+    # the Hessian is Hc + M'M and the gradient M'v + g_rest: the products with M (the step's
+    # largest, 260 x 77 for station keeping) are left to cmpc.c's dense loops (CasADi's
+    # generated sparse products and transposes took a third of the step)
     Hc = ca.diagcat(ca.DM(C["H_const"]), s.w_slack * ca.DM.eye(nmpc.n_slack))
     # ---- feedback: the new estimate enters the gradient and the soft rows
     dx0 = x_hat - X[:, 0]
     dx0 = ca.vertcat(dx0[0:5], ca.remainder(dx0[5], 2 * math.pi), dx0[6:])
-    g = ca.vertcat(Mt @ (r0 + Md0 @ dx0) + g_u + ca.DM(C["SrD_T"]) @ rr,
-                   ca.DM.ones(nmpc.n_slack) * s.w_slack_linear)
+    v = r0 + Md0 @ dx0
+    g_rest = ca.vertcat(g_u + ca.DM(C["SrD_T"]) @ rr, ca.DM.ones(nmpc.n_slack) * s.w_slack_linear)
     lbx, ubx, lba, uba, As = _bounds_and_soft_rows(nmpc, U, X, u_prev, lo, hi, wmax, G, Gam, c, dx0, nV)
-    Aqp = ca.vertcat(ca.DM(nmpc.A_fixed_v), As)
     cost = ca.sumsqr(r0) + ca.sumsqr(ru) + ca.sumsqr(rr)
     # the QP is solved outside (cmpc_qp.c, warm-startable); the plan update needs Gam dx0, c and G
     Gd = ca.horzcat(*[Gam[k] @ dx0 for k in range(N)])
     Cs = ca.horzcat(*c)
     Gs = ca.densify(ca.vertcat(*G))
-    return ca.Function(name, ins, [ca.densify(M), ca.densify(ca.MX(Hc)), g, ca.densify(Aqp.T), ca.vertcat(lbx, lba),
-                                   ca.vertcat(ubx, uba), Gd, Cs, Gs, cost],
+    return ca.Function(name, ins, [ca.densify(M), ca.densify(ca.MX(Hc)), v, g_rest, ca.densify(As.T),
+                                   ca.vertcat(lbx, lba), ca.vertcat(ubx, uba), Gd, Cs, Gs, cost],
                        ["x_hat", "X", "U", "u_prev", "P", "Xref", "Uref", "lo", "hi", "omega_max", "health"],
-                       ["M", "Hc", "g", "At", "lb", "ub", "Gd", "c", "G", "cost"])
+                       ["M", "Hc", "v", "g_rest", "Ast", "lb", "ub", "Gd", "c", "G", "cost"])
 
 
-def hessian(M, Hc) -> np.ndarray:
-    """The QP's Hessian from :func:`rti_function`'s ``M`` and ``Hc``: ``Hc`` plus ``M'M`` on
-    the control moves (``cmpc_rti`` forms it in C)."""
+def qp_data(nmpc, M, Hc, v, g_rest, Ast):
+    """The QP's Hessian, gradient and rows from :func:`rti_function`'s outputs (numpy; ``cmpc_rti``
+    forms them in C): ``H = Hc + M'M`` and ``g = M'v + g_rest`` on the control moves, the rows
+    the fixed octagon and rate rows (``nmpc.A_fixed_v``) above the soft tilt rows."""
     M = np.asarray(M)
-    H = np.array(Hc, dtype=float)
     nV = M.shape[1]
+    H = np.array(Hc, dtype=float)
     H[:nV, :nV] += M.T @ M
-    return H
+    g = np.array(g_rest, dtype=float).ravel()
+    g[:nV] += M.T @ np.asarray(v).ravel()
+    A = np.vstack([nmpc.A_fixed_v, np.asarray(Ast).T])
+    return H, g, A
 
 
 def plan_update(nmpc, X, U, x_hat, lo, hi, Gd, c, G, z):

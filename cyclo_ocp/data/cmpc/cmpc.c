@@ -18,6 +18,7 @@
 #define QM (CMPC_QP_VARIABLES + CMPC_QP_ROWS)
 #define NV (CMPC_NB * CMPC_NU)
 #define NM ((NX + 1) * NH)        /* rows of the least-squares residuals' condensed Jacobian */
+#define NFIX CMPC_QP_FIXED_ROWS   /* the octagon and rate rows (constants), above the soft rows */
 
 /* ---- the QP solver's arena (cmpc_alloc.h): bump allocation, reset before each QP */
 static unsigned char* arena = 0;
@@ -43,7 +44,7 @@ struct cmpc {
   double Xn[NX * (NH + 1)], Un[NU * NH], u0[NU], cost, zn[NZ], Pn[NZ * NZ];
   double P[NP * NH], P_last[NP];
   /* the QP of one step (rti_function's outputs) and DAQP's working set between the steps */
-  double qM[NM * NV], qMr[NV], qH[QN * QN], qg[QN], qAt[QN * CMPC_QP_ROWS], qlb[QM], qub[QM];
+  double qM[NM * NV], qMr[NV], qv[NM], qH[QN * QN], qg[QN], qAt[QN * CMPC_QP_ROWS], qlb[QM], qub[QM];
   double Gd[NX * NH], cgap[NX * NH], G[NX * NH * NV], qz[QN];
   int sense[QM], sense_tmp[QM], warm, warm_ok, qp_iter;
   int fresh;
@@ -59,6 +60,7 @@ static const double lo0[NU] = CMPC_LO, hi0[NU] = CMPC_HI;
 static const double wmax0[NCP > 0 ? NCP : 1] = CMPC_OMEGA_MAX;
 static const int block_of[NH] = CMPC_BLOCK_OF;
 static const int qp_var_perm[QN] = CMPC_QP_VAR_PERM, qp_row_perm[CMPC_QP_ROWS] = CMPC_QP_ROW_PERM;
+static const double a_fixed[NFIX > 0 ? NFIX * QN : 1] = CMPC_A_FIXED;   /* row-major */
 
 static void work_size(int (*wk)(casadi_int*, casadi_int*, casadi_int*, casadi_int*),
                       casadi_int* a, casadi_int* r, casadi_int* i, casadi_int* w) {
@@ -98,6 +100,7 @@ cmpc_t* cmpc_init(void) {
   memcpy(c->bounds + 2 * NU, wmax0, NCP * sizeof(double));
   for (int k = 0; k < NCP; ++k) c->bounds[2 * NU + NCP + k] = 1.0;
   c->warm = CMPC_QP_WARM_START;
+  memcpy(c->qAt, a_fixed, (size_t)NFIX * QN * sizeof(double));   /* cg_rti writes the soft rows below */
   return c;
 }
 
@@ -141,9 +144,17 @@ int cmpc_rti(cmpc_t* c, const double* x_hat, const double* P, const double* Xref
   c->arg[0] = x_hat; c->arg[1] = c->X; c->arg[2] = c->U; c->arg[3] = c->u_prev;
   c->arg[4] = P; c->arg[5] = Xref; c->arg[6] = Uref;       /* NULL reads as zeros */
   c->arg[7] = b; c->arg[8] = b + NU; c->arg[9] = b + 2 * NU; c->arg[10] = b + 2 * NU + NCP;
-  c->res[0] = c->qM; c->res[1] = c->qH; c->res[2] = c->qg; c->res[3] = c->qAt; c->res[4] = c->qlb;
-  c->res[5] = c->qub; c->res[6] = c->Gd; c->res[7] = c->cgap; c->res[8] = c->G; c->res[9] = &c->cost;
+  c->res[0] = c->qM; c->res[1] = c->qH; c->res[2] = c->qv; c->res[3] = c->qg; c->res[4] = c->qAt + QN * NFIX;
+  c->res[5] = c->qlb; c->res[6] = c->qub; c->res[7] = c->Gd; c->res[8] = c->cgap; c->res[9] = c->G;
+  c->res[10] = &c->cost;
   cg_rti(c->arg, c->res, c->iw, c->w, c->mem[0]);
+  /* g = g_rest + M'v on the moves (M column-major: each a contiguous dot product) */
+  for (int j = 0; j < NV; ++j) {
+    const double* mj = c->qM + NM * j;
+    double s = 0.0;
+    for (int r = 0; r < NM; ++r) s += mj[r] * c->qv[r];
+    c->qg[j] += s;
+  }
   /* H = Hc + M'M on the moves, row by row of M (each an update of the upper half whose
    * inner loop runs along contiguous memory and vectorises), then mirrored */
   for (int r = 0; r < NM; ++r) {
