@@ -9,7 +9,7 @@ and can start each solve from the previous sample's working set (``warm``): the 
 of a strictly convex QP is unique, so a warm start changes the iterations, not the answer
 (to DAQP's tolerances).
 
-The library (DAQP and the wrapper, about 2 s to build) is compiled once into the JIT cache
+The library (DAQP and the wrapper, 2-5 s to build on this machine) is compiled once into the JIT cache
 with :data:`QP_FLAGS`; without a C compiler :func:`load` returns ``None`` and the
 controller keeps CasADi's conic.
 """
@@ -62,13 +62,14 @@ def library_path(flags=QP_FLAGS) -> Path | None:
     if lib.exists():
         return lib
     with tempfile.TemporaryDirectory(prefix="cmpc_qp_") as tmp:
-        objs = []
-        for c_file in _sources():
+        objs, procs = [], []
+        for c_file in _sources():      # all at once: eight small files
             obj = Path(tmp) / (c_file.stem + ".o")
             cmd = [cc, *flags, "-fPIC", *[f"-I{d}" for d in _include_dirs()], "-c", str(c_file), "-o", str(obj)]
-            if subprocess.run(cmd, capture_output=True).returncode != 0:
-                return None
+            procs.append(subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
             objs.append(str(obj))
+        if any([proc.wait() != 0 for proc in procs]):     # every one waited for
+            return None
         if subprocess.run([cc, "-shared", *objs, "-o", str(Path(tmp) / LIBRARY), "-lm"],
                           capture_output=True).returncode != 0:
             return None
