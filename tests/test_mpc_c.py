@@ -124,3 +124,13 @@ def test_warm_started_loop_flies_the_cold_loop():
     assert np.max(np.abs(cold.uc)) > 1.0
     assert np.max(np.abs(warm.uc - cold.uc)) < 1e-6
     assert it_warm < it_cold
+
+
+def test_warm_start_needs_daqp(tmp_path, capsys):
+    from cyclo_ocp.mpc import entry
+
+    code = entry([str(PROBLEM), "--out", str(tmp_path / "out"), "--set", "mpc.qp_warm_start=true",
+                 "--set", "mpc.qp_solver=osqp", "--set", "mpc.duration_s=0.5", "--set", "mpc.settling_s=0"])
+    err = capsys.readouterr().err
+    assert code == 2 and "mpc.qp_warm_start" in err and "Traceback" not in err
+    assert not (tmp_path / "out").exists()
