@@ -72,6 +72,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from .loss_jet import _powers, _radial_powers, loss_jet, poly_jet
+
 __all__ = [
     "CPSurrogate",
     "load_surrogate",
@@ -143,29 +145,6 @@ def invariant_terms(K: int, degrees: Sequence[int] | None = None,
                         if _parity_ok(comp, a, b) and (comp != "p" or a >= 1):
                             terms[comp].append([a, b, c, int(j)])
     return terms
-
-
-def _radial_powers(sigma, inv):
-    """k -> sigma^k (any integer k), each power built once from its neighbour and cached."""
-    cache: dict = {0: 1.0, 1: sigma, -1: inv}
-
-    def radial(k: int):
-        if k not in cache:
-            cache[k] = radial(k - 1) * sigma if k > 0 else radial(k + 1) * inv
-        return cache[k]
-
-    return radial
-
-
-def _powers(x, kmax: int) -> list:
-    """[1, x, x^2, ..., x^kmax] by repeated multiplication (numpy or CasADi)."""
-    out = [None] * (kmax + 1)
-    out[0] = 1.0
-    if kmax >= 1:
-        out[1] = x
-    for k in range(2, kmax + 1):
-        out[k] = out[k - 1] * x
-    return out
 
 
 def basis_columns(terms: list[list[int]], base_power: int, u, wp, wq, eps: float,
@@ -325,7 +304,8 @@ class CPSurrogate:
 
     def _weighted_hessian_casadi(self, y, gbar, J=None):
         """sum_k gbar_k d2 G_k / dy2 (3x3 SX): the polynomial parts written out, the energy
-        form's P = -(Re G wp + Im G wq) + L by the product rule around them (L by AD).
+        form's P = -(Re G wp + Im G wq) + L by the product rule around them (L's own jet,
+        :func:`cyclo_ocp.propeller.loss_jet.loss_jet`).
 
         ``J``: the 3x3 Jacobian dG/dy if the caller has it (its first two rows are the force
         gradients the product rule needs); otherwise they are taken by AD here.
@@ -342,90 +322,20 @@ class CPSurrogate:
             jr, ji = J[0, :].T, J[1, :].T
         e1, e2 = ca.DM([0.0, 1.0, 0.0]), ca.DM([0.0, 0.0, 1.0])
         cross = jr @ e1.T + e1 @ jr.T + ji @ e2.T + e2 @ ji.T
-        gr0, gi0, _ = self._invariants_casadi(0.0, y[1], y[2], _force_only=True)
-        L = self.loss(y[0], y[1], y[2], gr0 * y[1] + gi0 * y[2], ca.sqrt, ca.exp)
-        return H - g2 * cross + g2 * ca.hessian(L, y)[0]
+        return H - g2 * cross + g2 * loss_jet(self, y, 2)[2]  # L's Hessian written out
 
     def _weighted_hessian_poly(self, y, gbar):
-        """sum_k gbar_k d2 G_k / dy2 (3x3 SX), written out instead of AD.
-
-        G_k = sum_j sigma^m P_kj(n) with x = y / vscale, sigma = sqrt(|x|^2 + e2) and
-        n = x / sigma. Each term's first and second derivatives in n are monomials already
-        in the cache (exponents lowered by one or two), so per (component, radial power)
-        group the value, gradient and Hessian in n are ten dot products over the shared
-        monomials; the chain rule to x uses d sigma = n, d2 sigma = (I - n n') / sigma,
-        dn = (I - n n') / sigma and sum_i a_i d2 n_i = -(a n' + n a' + (a.n)(I - 3 n n'))
-        / sigma^2. About a third of the instructions of CasADi's forward-over-reverse
-        Hessian of the same expression.
+        """sum_k gbar_k d2 G_k / dy2 (3x3 SX) of the polynomial components, written out
+        instead of AD (:func:`cyclo_ocp.propeller.loss_jet.poly_jet`: per (component, radial
+        power) ten dot products over the shared monomials, chained to x = y / vscale through
+        sigma and n = x / sigma). About a third of the instructions of CasADi's
+        forward-over-reverse Hessian of the same expression.
         """
-        import casadi as ca
         vs = self.vscale
         x = [y[0] / vs, y[1] / vs, y[2] / vs]
-        e2 = (self.eps / vs) ** 2
-        sigma = ca.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + e2)
-        inv = 1.0 / sigma
-        n = [xi * inv for xi in x]
-        allt = [t for c in COMPONENTS for t in self.terms[c]]
-        pw = [_powers(n[i], max(t[i] for t in allt)) for i in range(3)]
-        cache: dict = {}
-
-        def mono(e):
-            if e not in cache:
-                f = [pw[i][e[i]] for i in range(3) if e[i]]
-                v = 1.0
-                for fi in f:
-                    v = fi if isinstance(v, float) else v * fi
-                cache[e] = v
-            return cache[e]
-
-        radial = _radial_powers(sigma, inv)
-
-        pairs = [(0, 0), (1, 0), (2, 0), (1, 1), (2, 1), (2, 2)]
-        F_s = F_ss = 0.0
-        F_n, F_sn, F_nn = [0.0] * 3, [0.0] * 3, [0.0] * 6
-        for k, comp in enumerate(COMPONENTS):
-            groups: dict = {}
-            for ck, (a, b, c, j) in zip(self.coef[comp], self.terms[comp]):
-                ck = float(ck)
-                if ck == 0.0:
-                    continue
-                e = (a, b, c)
-                acc = groups.setdefault(j, [0.0] * 10)
-                acc[0] = acc[0] + ck * mono(e)
-                for i in range(3):
-                    if e[i]:
-                        d = list(e)
-                        d[i] -= 1
-                        acc[1 + i] = acc[1 + i] + ck * e[i] * mono(tuple(d))
-                for q, (i, l) in enumerate(pairs):
-                    d = list(e)
-                    d[i] -= 1
-                    coef = e[i]
-                    coef *= d[l]
-                    d[l] -= 1
-                    if coef:
-                        acc[4 + q] = acc[4 + q] + ck * coef * mono(tuple(d))
-            for j, acc in sorted(groups.items()):
-                m = _BASE_POWER[comp] + j
-                w0, w1, w2 = gbar[k] * radial(m), gbar[k] * m * radial(m - 1), gbar[k] * m * (m - 1) * radial(m - 2)
-                F_s = F_s + w1 * acc[0]
-                F_ss = F_ss + w2 * acc[0]
-                for i in range(3):
-                    F_n[i] = F_n[i] + w0 * acc[1 + i]
-                    F_sn[i] = F_sn[i] + w1 * acc[1 + i]
-                for q in range(6):
-                    F_nn[q] = F_nn[q] + w0 * acc[4 + q]
-        nv = ca.vertcat(*n)
-        a, b = ca.vertcat(*F_n), ca.vertcat(*F_sn)
-        Hnn = ca.vertcat(ca.horzcat(F_nn[0], F_nn[1], F_nn[2]), ca.horzcat(F_nn[1], F_nn[3], F_nn[4]),
-                         ca.horzcat(F_nn[2], F_nn[4], F_nn[5]))
-        P = ca.SX.eye(3) - nv @ nv.T
-        Dn = P * inv
-        Db = Dn @ b
-        an = ca.dot(a, nv)
-        H = (F_ss * (nv @ nv.T) + F_s * inv * P + Dn @ Hnn @ Dn + nv @ Db.T + Db @ nv.T
-             - (a @ nv.T + nv @ a.T + an * (ca.SX.eye(3) - 3 * (nv @ nv.T))) * inv * inv)
-        return H / (vs * vs)
+        parts = [(self.terms[c], self.coef[c], _BASE_POWER[c], gbar[k]) for k, c in enumerate(COMPONENTS)
+                 if not (isinstance(gbar[k], float) and gbar[k] == 0.0)]
+        return poly_jet(x, (self.eps / vs) ** 2, parts, 2)[2] / (vs * vs)
 
     # ---------------------------------------------------------------- numpy
     def numpy_eval(self, omega, phase, vx, vz):
@@ -600,8 +510,18 @@ def _build_structured(sur: "CPSurrogate") -> dict:
     tag = hashlib.sha1(json.dumps(sur.data["coefficients"], sort_keys=True).encode()).hexdigest()[:8]
     name = f"cp_g_{tag}"
     ys = ca.SX.sym("y", 3)
-    g = ca.vertcat(*sur._invariants_casadi(ys[0], ys[1], ys[2]))
-    J = ca.vertcat(*[ca.gradient(g[k], ys).T for k in range(3)])  # one reverse sweep per component
+    if sur.power_form == "energy":
+        # P = -(Re G wp + Im G wq) + L: its gradient by the product rule around the force rows
+        # and L's written-out gradient (reverse AD of P would sweep the whole force a third time)
+        gr, gi, _ = sur._invariants_casadi(ys[0], ys[1], ys[2], _force_only=True)
+        jr, ji = ca.gradient(gr, ys), ca.gradient(gi, ys)
+        lv, lg, _ = loss_jet(sur, ys, 1)
+        jp = -(ys[1] * jr + ys[2] * ji) - ca.vertcat(0, gr, gi) + lg
+        g = ca.vertcat(gr, gi, -(gr * ys[1] + gi * ys[2]) + lv)
+        J = ca.vertcat(jr.T, ji.T, jp.T)
+    else:
+        g = ca.vertcat(*sur._invariants_casadi(ys[0], ys[1], ys[2]))
+        J = ca.vertcat(*[ca.gradient(g[k], ys).T for k in range(3)])  # one reverse sweep per component
     gj = ca.Function(f"cp_gj_{tag}", [ys], [g, J], ["y"], ["g", "J"], {"cse": True})
     gb = ca.SX.sym("gbar", 3)
     Js = ca.SX.sym("J", 3, 3)
