@@ -176,7 +176,7 @@ def fit_arrays(R: float, train: dict, val: dict | None, peak_force: float, peak_
                ridge: float = DEFAULT_RIDGE,
                radial: Sequence[int] | Sequence[Sequence[int]] = DEFAULT_RADIAL,
                weight_floor: float = 0.0, margin: float = 0.7,
-               tolerance: float = 0.1) -> tuple[CPSurrogate, dict]:
+               tolerance: float = 0.1, weight_peak: float = 0.0) -> tuple[CPSurrogate, dict]:
     """Fit on ``train`` (dict of arrays omega, phase, vx, vz, fx, fz, power), choose the
     basis on ``val``.
 
@@ -190,7 +190,9 @@ def fit_arrays(R: float, train: dict, val: dict | None, peak_force: float, peak_
     the CasADi graph small); if none qualifies, the candidate with the fewest
     terms whose score is within ``tolerance`` (relative) of the best score wins.
     ``weight_floor`` > 0 adds relative weighting 1 / max(|F_ref|, floor*peak)
-    (0 = plain absolute least squares, which matches the %-of-peak metric).
+    (0 = plain absolute least squares, which matches the %-of-peak metric);
+    ``weight_peak`` adds weight_peak / peak to it, so that the high loads keep an absolute fit
+    (the energy form's force: its error enters the power as (F_s - F_ref) . U).
     Returns the surrogate (status 'unfitted' until judged) and a selection log.
     """
     u, wp, wq, gr, gi = to_invariants(R, train["omega"], train["phase"], train["vx"], train["vz"],
@@ -200,8 +202,8 @@ def fit_arrays(R: float, train: dict, val: dict | None, peak_force: float, peak_
         vscale = float(np.max(np.sqrt(u ** 2 + wp ** 2 + wq ** 2)))
     wf = wp_ = None
     if weight_floor > 0:
-        wf = 1.0 / np.maximum(np.hypot(gr, gi), weight_floor * peak_force)
-        wp_ = 1.0 / np.maximum(np.abs(p), weight_floor * peak_power)
+        wf = 1.0 / np.maximum(np.hypot(gr, gi), weight_floor * peak_force) + weight_peak / peak_force
+        wp_ = 1.0 / np.maximum(np.abs(p), weight_floor * peak_power) + weight_peak / peak_power
     Kf_list, Kp_list = _as_list(K_force), _as_list(K_power)
     radial_list = [tuple(radial)] if all(isinstance(j, (int, np.integer)) for j in radial) \
         else [tuple(r) for r in radial]
@@ -262,7 +264,7 @@ def fit_arrays(R: float, train: dict, val: dict | None, peak_force: float, peak_
     for comp, (K, rad) in (("gr", (Kf, rf)), ("gi", (Kf, rf)), ("p", (Kp, rp))):
         terms[comp], coefs[comp], _ = fit_one(K, rad, comp)
     d = _make_surrogate_dict(R, eps, vscale, terms, coefs, Kf, Kp, rf, rp)
-    d["fit"] = {"ridge": ridge, "weight_floor": weight_floor, "n_train": int(u.size),
+    d["fit"] = {"ridge": ridge, "weight_floor": weight_floor, "weight_peak": weight_peak, "n_train": int(u.size),
                 "n_val": int(0 if val is None else vu.size),
                 "K_candidates_force": [int(k) for k in Kf_list],
                 "K_candidates_power": [int(k) for k in Kp_list],

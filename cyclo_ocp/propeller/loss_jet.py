@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from typing import Any, Sequence
 
-__all__ = ["poly_jet", "loss_jet"]
+__all__ = ["poly_jet", "loss_jet", "stopped_drag_terms"]
 
 _PAIRS = ((0, 0), (1, 0), (2, 0), (1, 1), (2, 1), (2, 2))
 
@@ -144,6 +144,24 @@ def poly_jet(x: Sequence[Any], e2: float, parts, order: int = 2):
     return val, grad, H
 
 
+def stopped_drag_terms(sur) -> tuple[list, list]:
+    """D0 = Re G(0, W) wp + Im G(0, W) wq as one polynomial of base radial power 3 (times vscale).
+
+    At u = 0 only the force terms with a = 0 survive; Re G wp + Im G wq = vscale sigma
+    (Re G n_p + Im G n_q), so a Re G term n^(0, b, c) becomes n^(0, b + 1, c) and an Im G term
+    n^(0, b, c + 1), one radial power up. Terms landing on the same exponents are merged
+    (about half of them): fewer dot products in the jet.
+    """
+    merged: dict = {}
+    for comp, shift in (("gr", (0, 1, 0)), ("gi", (0, 0, 1))):
+        for (a, b, c, j), ck in zip(sur.terms[comp], sur.coef[comp]):
+            if a == 0 and ck != 0.0:
+                key = (0, b + shift[1], c + shift[2], j)
+                merged[key] = merged.get(key, 0.0) + float(ck)
+    keys = sorted(merged)
+    return [list(k) for k in keys], [merged[k] for k in keys]
+
+
 # ------------------------------------------------------------------ jet arithmetic
 def _mul(p, q):
     H = None
@@ -203,13 +221,6 @@ def loss_jet(sur, y, order: int = 2):
     S_j = _mul(s_j, _mul(xu_j, xu_j))  # sigma^3 n_u^2 = sigma xu^2
     h_j = poly_jet(x, e2, [(sur.loss_terms["h"], sur.loss_coef["h"], 0, 1.0)], order)
     q_j = poly_jet(x, e2, [(sur.loss_terms["q"], sur.loss_coef["q"], 0, 1.0)], order)
-    # the stopped rotor's force: only the u-free terms survive at u = 0
-    x0 = [0.0, x[1], x[2]]
-    force0 = []
-    for comp in ("gr", "gi"):
-        kept = [(t, c) for t, c in zip(sur.terms[comp], sur.coef[comp]) if t[0] == 0]
-        force0.append(_drop_u(poly_jet(x0, e2, [([t for t, _ in kept], [c for _, c in kept], 2, 1.0)], order)))
-    xp_j, xq_j = (x[1], ca.SX(ep), zero), (x[2], ca.SX(eq), zero)
-    d0_j = _scale(_add(_mul(force0[0], xp_j), _mul(force0[1], xq_j)), vs)
+    d0_j = _scale(_drop_u(poly_jet([0.0, x[1], x[2]], e2, [stopped_drag_terms(sur) + (3, 1.0)], order)), vs)
     L = _add(_mul(d0_j, _exp(_mul(nu_j, h_j))), _mul(S_j, _mul(q_j, q_j)))
     return L[0], L[1] / vs, None if L[2] is None else L[2] / (vs * vs)
