@@ -24,6 +24,8 @@ from .surrogate import (COMPONENTS, SCHEMA, CPSurrogate, _BASE_POWER, basis_colu
 
 __all__ = [
     "BOUNDS",
+    "DEFAULT_LOSS",
+    "ENERGY_FORCE_WEIGHT",
     "loss_terms",
     "fit_loss",
     "stopped_rotor_drag_min",
@@ -45,8 +47,14 @@ DEFAULT_K_RANGE = tuple(range(2, 19, 2))   # K and K-1 both used: even K covers 
 DEFAULT_EPS = 0.05      # m/s, regularisation of sigma = |(u, wp, wq)|
 DEFAULT_RIDGE = 1e-9    # relative (columns normalised to unit RMS)
 #: energy form (surrogate.py): K of h (exponent, a+b odd) and q (root loss, a+b even), radial
-#: powers of q, and the floor of the relative power weighting (fraction of the peak power)
-DEFAULT_LOSS = {"K_h": 6, "K_q": 10, "radial_q": (-1, 0, 1), "floor": 0.02, "peak_weight": 3.0}
+#: powers of q, and the floor of the relative power weighting (fraction of the peak power).
+#: 60 + 50 terms: the loss's derivatives cost about as much as a fifth of the force's
+#: (docs/propeller_reference.md, the trade-off table); h buys more accuracy per term than q
+DEFAULT_LOSS = {"K_h": 10, "K_q": 6, "radial_q": (0, 1), "floor": 0.005, "peak_weight": 3.0}
+#: energy form: the force fit's weighting, 1 / max(|F|, 1 % of peak) + 50 / peak. The force's
+#: error enters the power as (F_s - F_ref) . U, so the low-load corners where the trims sit
+#: (1-4 N at 1.5 m/s) need the force relative to its level, the peak an absolute fit
+ENERGY_FORCE_WEIGHT = {"weight_floor": 0.01, "weight_peak": 50.0}
 
 
 def to_invariants(R, omega, phase, vx, vz, fx=None, fz=None):
@@ -311,7 +319,8 @@ def _with_energy_loss(surr: CPSurrogate, train: dict, peak_power: float, loss_kw
 def fit_map(mapdata: dict, **kw) -> CPSurrogate:
     """Fit a surrogate to a map dictionary (see :func:`cyclo_ocp.propeller.map.load_map`).
 
-    ``power_form`` "energy" (default): the force as :func:`fit_arrays` chooses it, the power as
+    ``power_form`` "energy" (default): the force as :func:`fit_arrays` chooses it (weighted by
+    :data:`ENERGY_FORCE_WEIGHT` unless ``weight_floor`` / ``weight_peak`` are given), the power as
     F . U + L with the loss L fitted by :func:`fit_loss` (keys of :data:`DEFAULT_LOSS`
     pass through); "direct": the linear P0 basis of :func:`fit_arrays`.
 
@@ -331,6 +340,8 @@ def fit_map(mapdata: dict, **kw) -> CPSurrogate:
     loss_kw = {k: kw.pop(k) for k in list(kw) if k in DEFAULT_LOSS}
     if power_form == "energy":
         kw.setdefault("K_power", 2)  # its linear P0 is dropped: no need to choose one
+        for k, v in ENERGY_FORCE_WEIGHT.items():
+            kw.setdefault(k, v)
     surr, _ = fit_arrays(R, sel["train"], sel["val"], peak_force, peak_power, **kw)
     if power_form == "energy":
         surr = _with_energy_loss(surr, sel["train"], peak_power, loss_kw)
