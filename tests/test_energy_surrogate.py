@@ -64,13 +64,11 @@ def cruise_trim():
     return model, tp
 
 
-@pytest.mark.xfail(strict=True, reason="issue-20 target unmet: on the default (direct) surrogate each CP draws "
-                   "4.04 W against 10.76 W on the reference map (-62 %); on the energy form the trim moves to "
-                   "110 rpm, 7.26 W against 5.64 W (+29 %)")
 def test_cruise_lqr_cp_power_within_20_percent_of_the_reference_map(cruise_trim):
-    """The minimum-power cruise trim sits in a low-power corner (about 90 rpm, 1.5 m/s): each
-    CP's shaft power there on the surrogate the models use is within 20 % of the reference
-    blade-element map's at the same operating point (issue 20)."""
+    """The minimum-power cruise trim sits in a low-power corner (about 110 rpm, 1.5 m/s): each
+    CP's shaft power there on the surrogate the models use (the energy form) is within 20 % of
+    the reference blade-element map's at the same operating point (issue 20; 7.67 W against
+    6.45 W, +18.9 %: close to the line, the direct form gave -62 %)."""
     import casadi as ca
 
     from cyclo_ocp.nmpc.reference_map import reference_force_map
@@ -105,3 +103,32 @@ def test_linearize_envelope_section_flags_a_trim_outside_the_fit():
     out = section(3.0)
     assert out["surrogate_envelope_exceeded"] is True
     assert out["surrogate_envelope"]["max_inflow_m_s"] > 2.5
+
+
+def test_energy_form_structured_derivatives_are_exact_and_cost_at_most_a_quarter_more():
+    """The energy form's structured path (G + J with the power row by the product rule, the
+    loss's Hessian written out, cyclo_ocp.propeller.loss_jet) equals CasADi's AD of the plain
+    expression to rounding, and its SX instruction counts stay within 1.25 x the direct form's
+    (measured 1.23 x for G + J, 1.15 x for the Hessian)."""
+    import casadi as ca
+
+    sur, direct = load_surrogate(surrogate_path("energy")), load_surrogate(surrogate_path("direct"))
+    y, gb = ca.SX.sym("y", 3), ca.SX.sym("gbar", 3)
+    g = ca.vertcat(*sur._invariants_casadi(y[0], y[1], y[2]))
+    plain = ca.Function("plain", [y, gb], [g, ca.jacobian(g, y), ca.hessian(ca.dot(gb, g), y)[0]])
+    fs = sur._structured_functions()
+    gs, Js = fs["gj"](y)
+    struct = ca.Function("struct", [y, gb], [gs, Js, fs["w"](y, Js, gb)])
+    rng = np.random.default_rng(11)
+    pts = np.column_stack([rng.uniform(-13.0, 13.0, 30), rng.uniform(-2.5, 2.5, (30, 2))])
+    pts[0] = [0.0, 0.8, -0.3]  # stopped rotor
+    for yy in pts:
+        w = rng.normal(size=3)
+        for a, b in zip(plain(yy, w), struct(yy, w)):
+            a, b = np.asarray(a), np.asarray(b)
+            if b.shape[0] == 6:  # packed lower triangle of the symmetric Hessian
+                b = np.array([[b[0], b[1], b[2]], [b[1], b[3], b[4]], [b[2], b[4], b[5]]]).reshape(3, 3)
+            assert np.max(np.abs(a.reshape(b.shape) - b)) <= 1e-10 * max(1.0, np.max(np.abs(a)))
+    fd = direct._structured_functions()
+    for key in ("gj", "w"):
+        assert fs[key].n_instructions() <= 1.25 * fd[key].n_instructions(), key

@@ -303,10 +303,12 @@ def test_shipped_coefficients_reproduce_from_the_shipped_map():
     _reference()
     if not cpmap.default_map_path().exists():
         pytest.skip("map not shipped")
-    old = json.loads(surrogate_path("energy").read_text())  # its force is the direct fit's too
+    old = json.loads(surrogate_path("energy").read_text())
     b, lf = old["basis"], old["fit"]["loss"]
     md = cpmap.load_map()
-    new = cpfit.fit_map(md, K_force=b["K_force"], radial=tuple(b["radial_force"]), power_form="direct", K_power=2)
+    # its force: the linear fit of that basis with the energy form's weighting
+    new = cpfit.fit_map(md, K_force=b["K_force"], radial=tuple(b["radial_force"]), power_form="direct", K_power=2,
+                        weight_floor=old["fit"]["weight_floor"], weight_peak=old["fit"]["weight_peak"])
     for comp in ("gr", "gi"):
         np.testing.assert_allclose(new.data["coefficients"][comp], old["coefficients"][comp],
                                    rtol=1e-8, atol=1e-8)

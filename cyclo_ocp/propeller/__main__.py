@@ -48,8 +48,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="fit: accept a map built from a different reference-model source")
     p.add_argument("--seed", type=int, default=None, help="map: random seed")
     p.add_argument("--power-form", choices=("energy", "direct"), default="energy",
-                   help="fit: P = F.U + L with L >= 0 (energy, written to cp_surrogate_energy.json) or P on "
-                        "its own basis (direct, cp_surrogate.json, the default every model uses)")
+                   help="fit: P = F.U + L with L >= 0 (energy, written to cp_surrogate_energy.json, the "
+                        "default every model uses) or P on its own basis (direct, cp_surrogate.json)")
     from ..cli import add_max_time
 
     add_max_time(p)

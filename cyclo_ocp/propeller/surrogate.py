@@ -51,7 +51,7 @@ The mirror parity holds term by term (n_u h and q^2 are even under (u, wp) -> (-
 Usage::
 
     from cyclo_ocp.propeller.surrogate import load_surrogate
-    cp = load_surrogate()                       # shipped cp_surrogate.json (cached)
+    cp = load_surrogate()                       # shipped cp_surrogate_energy.json (cached)
     fx, fz, P = cp.casadi_eval(omega, phase, vx, vz)   # SX in -> SX out, MX -> MX, float -> float
     fx, fz, P = cp.numpy_eval(omega_arr, phase_arr, vx_arr, vz_arr)
     f = cp.function                             # casadi.Function (omega, phase, vx, vz) -> (fx, fz, power)
@@ -91,10 +91,10 @@ _BASE_POWER = {"gr": 2, "gi": 2, "p": 3}
 _DATA_DIR = Path(__file__).resolve().parent.parent / "data" / "propeller"
 
 
-# the shipped fits by power form: "direct" (P fitted on its own basis: the default, on which every
-# shipped table was measured) and "energy" (P = F . U + L, L >= 0: never more work on the water
-# than the shaft gives, docs/propeller_reference.md; not yet the default: its 929 terms double the
-# cost of the structured derivatives, which the OCPs, the NMPC and the test suite all pay)
+# the shipped fits by power form: "energy" (P = F . U + L, L >= 0: never more work on the water
+# than the shaft gives, docs/propeller_reference.md; the default) and "direct" (P fitted on its
+# own basis: the former default, kept to compare against; it breaks P >= F . U at 0.4 % of the
+# envelope)
 SURROGATE_FILES = {"direct": "cp_surrogate.json", "energy": "cp_surrogate_energy.json"}
 SURROGATE_ENV = "CYCLO_OCP_CP_SURROGATE"
 
@@ -105,10 +105,10 @@ def surrogate_path(power_form: str) -> Path:
 
 
 def default_surrogate_path() -> Path:
-    """The coefficient file every model uses: ``cyclo_ocp/data/propeller/cp_surrogate.json``
-    (the direct form), unless the environment variable ``CYCLO_OCP_CP_SURROGATE`` names a
-    power form ("energy") or a file; read once per process, before the first model is built."""
-    choice = os.environ.get(SURROGATE_ENV, "direct")
+    """The coefficient file every model uses: ``cyclo_ocp/data/propeller/cp_surrogate_energy.json``
+    (the energy form), unless the environment variable ``CYCLO_OCP_CP_SURROGATE`` names a
+    power form ("direct") or a file; read once per process, before the first model is built."""
+    choice = os.environ.get(SURROGATE_ENV, "energy")
     return surrogate_path(choice) if choice in SURROGATE_FILES else Path(choice)
 
 
@@ -407,7 +407,7 @@ class CPSurrogate:
         - forward over reverse (Hessians):  d ybar = W dy + J^T d gbar
 
         so CasADi's AD of a model built on it never differentiates the expanded terms
-        (758 in the shipped fit) once per direction. ``D`` is a constant dummy input whose
+        (722 force terms in the shipped fit) once per direction. ``D`` is a constant dummy input whose
         adjoint slot carries W to the forward-over-reverse function (its adjoint is
         discarded: D is a constant).
         Exact to second order; every other derivative CasADi may ask for (forward over
@@ -561,7 +561,7 @@ def _load_cached(path: str, mtime_ns: int) -> CPSurrogate:
 def load_surrogate(path: str | os.PathLike | None = None) -> CPSurrogate:
     """Load (and cache, keyed by path and modification time) a surrogate JSON file.
 
-    ``path=None`` reads the shipped ``cyclo_ocp/data/propeller/cp_surrogate.json``.
+    ``path=None`` reads :func:`default_surrogate_path` (the shipped energy form).
     """
     p = Path(path) if path is not None else default_surrogate_path()
     p = p.resolve()
