@@ -24,6 +24,8 @@ from .surrogate import (COMPONENTS, SCHEMA, CPSurrogate, _BASE_POWER, basis_colu
 
 __all__ = [
     "BOUNDS",
+    "DEFAULT_LOSS",
+    "ENERGY_FORCE_WEIGHT",
     "loss_terms",
     "fit_loss",
     "stopped_rotor_drag_min",
@@ -45,8 +47,14 @@ DEFAULT_K_RANGE = tuple(range(2, 19, 2))   # K and K-1 both used: even K covers 
 DEFAULT_EPS = 0.05      # m/s, regularisation of sigma = |(u, wp, wq)|
 DEFAULT_RIDGE = 1e-9    # relative (columns normalised to unit RMS)
 #: energy form (surrogate.py): K of h (exponent, a+b odd) and q (root loss, a+b even), radial
-#: powers of q, and the floor of the relative power weighting (fraction of the peak power)
-DEFAULT_LOSS = {"K_h": 6, "K_q": 10, "radial_q": (-1, 0, 1), "floor": 0.02, "peak_weight": 3.0}
+#: powers of q, and the floor of the relative power weighting (fraction of the peak power).
+#: 60 + 50 terms: the loss's derivatives cost about as much as a fifth of the force's
+#: (docs/propeller_reference.md, the trade-off table); h buys more accuracy per term than q
+DEFAULT_LOSS = {"K_h": 10, "K_q": 6, "radial_q": (0, 1), "floor": 0.005, "peak_weight": 3.0}
+#: energy form: the force fit's weighting, 1 / max(|F|, 1 % of peak) + 50 / peak. The force's
+#: error enters the power as (F_s - F_ref) . U, so the low-load corners where the trims sit
+#: (1-4 N at 1.5 m/s) need the force relative to its level, the peak an absolute fit
+ENERGY_FORCE_WEIGHT = {"weight_floor": 0.01, "weight_peak": 50.0}
 
 
 def to_invariants(R, omega, phase, vx, vz, fx=None, fz=None):
@@ -176,7 +184,7 @@ def fit_arrays(R: float, train: dict, val: dict | None, peak_force: float, peak_
                ridge: float = DEFAULT_RIDGE,
                radial: Sequence[int] | Sequence[Sequence[int]] = DEFAULT_RADIAL,
                weight_floor: float = 0.0, margin: float = 0.7,
-               tolerance: float = 0.1) -> tuple[CPSurrogate, dict]:
+               tolerance: float = 0.1, weight_peak: float = 0.0) -> tuple[CPSurrogate, dict]:
     """Fit on ``train`` (dict of arrays omega, phase, vx, vz, fx, fz, power), choose the
     basis on ``val``.
 
@@ -190,7 +198,9 @@ def fit_arrays(R: float, train: dict, val: dict | None, peak_force: float, peak_
     the CasADi graph small); if none qualifies, the candidate with the fewest
     terms whose score is within ``tolerance`` (relative) of the best score wins.
     ``weight_floor`` > 0 adds relative weighting 1 / max(|F_ref|, floor*peak)
-    (0 = plain absolute least squares, which matches the %-of-peak metric).
+    (0 = plain absolute least squares, which matches the %-of-peak metric);
+    ``weight_peak`` adds weight_peak / peak to it, so that the high loads keep an absolute fit
+    (the energy form's force: its error enters the power as (F_s - F_ref) . U).
     Returns the surrogate (status 'unfitted' until judged) and a selection log.
     """
     u, wp, wq, gr, gi = to_invariants(R, train["omega"], train["phase"], train["vx"], train["vz"],
@@ -200,8 +210,8 @@ def fit_arrays(R: float, train: dict, val: dict | None, peak_force: float, peak_
         vscale = float(np.max(np.sqrt(u ** 2 + wp ** 2 + wq ** 2)))
     wf = wp_ = None
     if weight_floor > 0:
-        wf = 1.0 / np.maximum(np.hypot(gr, gi), weight_floor * peak_force)
-        wp_ = 1.0 / np.maximum(np.abs(p), weight_floor * peak_power)
+        wf = 1.0 / np.maximum(np.hypot(gr, gi), weight_floor * peak_force) + weight_peak / peak_force
+        wp_ = 1.0 / np.maximum(np.abs(p), weight_floor * peak_power) + weight_peak / peak_power
     Kf_list, Kp_list = _as_list(K_force), _as_list(K_power)
     radial_list = [tuple(radial)] if all(isinstance(j, (int, np.integer)) for j in radial) \
         else [tuple(r) for r in radial]
@@ -262,7 +272,7 @@ def fit_arrays(R: float, train: dict, val: dict | None, peak_force: float, peak_
     for comp, (K, rad) in (("gr", (Kf, rf)), ("gi", (Kf, rf)), ("p", (Kp, rp))):
         terms[comp], coefs[comp], _ = fit_one(K, rad, comp)
     d = _make_surrogate_dict(R, eps, vscale, terms, coefs, Kf, Kp, rf, rp)
-    d["fit"] = {"ridge": ridge, "weight_floor": weight_floor, "n_train": int(u.size),
+    d["fit"] = {"ridge": ridge, "weight_floor": weight_floor, "weight_peak": weight_peak, "n_train": int(u.size),
                 "n_val": int(0 if val is None else vu.size),
                 "K_candidates_force": [int(k) for k in Kf_list],
                 "K_candidates_power": [int(k) for k in Kp_list],
@@ -309,7 +319,8 @@ def _with_energy_loss(surr: CPSurrogate, train: dict, peak_power: float, loss_kw
 def fit_map(mapdata: dict, **kw) -> CPSurrogate:
     """Fit a surrogate to a map dictionary (see :func:`cyclo_ocp.propeller.map.load_map`).
 
-    ``power_form`` "energy" (default): the force as :func:`fit_arrays` chooses it, the power as
+    ``power_form`` "energy" (default): the force as :func:`fit_arrays` chooses it (weighted by
+    :data:`ENERGY_FORCE_WEIGHT` unless ``weight_floor`` / ``weight_peak`` are given), the power as
     F . U + L with the loss L fitted by :func:`fit_loss` (keys of :data:`DEFAULT_LOSS`
     pass through); "direct": the linear P0 basis of :func:`fit_arrays`.
 
@@ -329,6 +340,8 @@ def fit_map(mapdata: dict, **kw) -> CPSurrogate:
     loss_kw = {k: kw.pop(k) for k in list(kw) if k in DEFAULT_LOSS}
     if power_form == "energy":
         kw.setdefault("K_power", 2)  # its linear P0 is dropped: no need to choose one
+        for k, v in ENERGY_FORCE_WEIGHT.items():
+            kw.setdefault(k, v)
     surr, _ = fit_arrays(R, sel["train"], sel["val"], peak_force, peak_power, **kw)
     if power_form == "energy":
         surr = _with_energy_loss(surr, sel["train"], peak_power, loss_kw)
