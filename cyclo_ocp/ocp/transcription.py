@@ -77,6 +77,7 @@ ACCEPTABLE = "Solved_To_Acceptable_Level"  # IPOPT: only the looser acceptable_*
 AUTO_COARSE_INTERVALS = 10
 DERIVATIVE_MODES = ("structured", "casadi")
 SOLVERS = ("ipopt", "fatrop")
+TF_LAYOUTS = ("single", "stage")
 
 
 # =========================================================================== progress callback
@@ -214,6 +215,14 @@ class DirectCollocation:
         ends are collocation points). ``ipopt_options`` do not apply to it. Measured
         slower than IPOPT with the structured derivatives on the shipped problems
         (``docs/speed.md``).
+    tf_layout : str
+        ``'single'`` (default): one final-time variable, which every interval's length
+        multiplies, so the KKT matrix has a dense tf row and column. ``'stage'``: one copy
+        tf_k per mesh point with tf_k = tf_k+1 (fatrop's layout, used with IPOPT too): the
+        KKT matrix is banded. Free final time only (a fixed tf keeps one variable).
+        Measured on the CP heave (docs/speed.md): MUMPS and IPOPT's own work per iteration
+        about the same at N = 50, 39 % less at N = 100; another iterate path, so another
+        of the nearby local optima. Not the default.
     solver_options : dict, optional
         Extra fatrop options (e.g. ``{"mu_init": 0.1}``).
     accept_acceptable : bool
@@ -249,6 +258,7 @@ class DirectCollocation:
     threads: int = 1
     control_degree: int | None = None
     solver: str = "ipopt"
+    tf_layout: str = "single"
     solver_options: dict | None = None
     accept_acceptable: bool = False
     check_points_per_interval: int = 10
@@ -258,6 +268,8 @@ class DirectCollocation:
             raise ValueError(f"derivatives must be one of {DERIVATIVE_MODES}")
         if self.solver not in SOLVERS:
             raise ValueError(f"solver must be one of {SOLVERS}, not {self.solver!r}")
+        if self.tf_layout not in TF_LAYOUTS:
+            raise ValueError(f"tf_layout must be one of {TF_LAYOUTS}, not {self.tf_layout!r}")
         if self.solver == "fatrop" and self.derivatives != "casadi":
             # CasADi's fatrop interface takes no user Jacobian/Hessian functions: it
             # differentiates the NLP itself, so the structured assembly cannot reach it
@@ -381,8 +393,11 @@ class CollocationNLP:
         self._term_bounds = [self._constraint_bounds(c, g.numel_out(0), "boundary")
                              for c, g in zip(ocp.terminal, self._terms)]
         self.nh = sum(h.numel_out(0) for h in self._paths)
-        self.stage_tf = method.solver == "fatrop"  # one tf copy per mesh point: the stage structure
-        if self.stage_tf:
+        # one tf copy per mesh point (tf_k = tf_k+1): the stage structure fatrop needs, and a
+        # banded KKT matrix for IPOPT (no dense tf row and column)
+        self.fatrop = method.solver == "fatrop"
+        self.stage_tf = self.fatrop or (method.tf_layout == "stage" and ocp.free_time)
+        if self.fatrop:
             check_problem(self)
         self._layout()
         # compiled point functions (derivatives='structured'): resolved 'auto', build figures
@@ -670,8 +685,7 @@ class CollocationNLP:
             if ca.jacobian(ca.gradient(Lag, Pv), Pv).nnz():
                 raise RuntimeError("internal: the outer NLP function must be linear in the point values")
             LwP = ca.jacobian(gw, Pv)
-            r_idx = sorted(set(LwP.sparsity().row()))
-            nr = len(r_idx)
+            nr, nu_pts, rows_of = _cross_slots(LwP, nphi, npt)
             nu_sym = ca.SX.sym("nu", nphi, nr)
             Hp = ca.hessian(ca.dot(mu, phi), zs)[0]
             # V = J' nu from the point Jacobian (forward mode): a reverse sweep per row would
@@ -688,13 +702,16 @@ class CollocationNLP:
             Hblk = ca.sparsity_cast(Hsym, ca.diagcat(*[Hp.sparsity()] * npt))
             jac = jac + ca.mtimes([ca.jacobian(G[1:], Pv), Jblk, S])
             hess = hess + ca.mtimes([S.T, Hblk, S])
-            for j, r in enumerate(r_idx):
-                Arow = (S.T @ ca.vec(Vsym[:, j::nr])).T
-                E = ca.DM(ca.Sparsity.triplet(self.nw, 1, [r], [0]), 1.0)
-                hess = hess + E @ Arow + Arow.T @ E.T
+            blk = ca.diagcat(*[ca.Sparsity.dense(nz, 1)] * npt)
+            for j in range(nr):
+                # point p's slot j couples variable row rows_of[j][p] with the point's inputs
+                Vblk = ca.sparsity_cast(ca.vec(Vsym[:, j::nr]), blk)
+                pts_j = [q for q in range(npt) if rows_of[j][q] >= 0]
+                Rj = ca.DM(ca.Sparsity.triplet(npt, self.nw, pts_j, [rows_of[j][q] for q in pts_j]), 1.0)
+                A = ca.mtimes([S.T, Vblk, Rj])
+                hess = hess + A + A.T
             mus.append(ca.reshape(ca.gradient(Lag, Pv), nphi, npt))
-            nus.append(ca.reshape(ca.vertcat(*[ca.reshape(LwP[r, :].T, nphi, npt) for r in r_idx]), nphi, nr * npt)
-                       if nr else ca.SX(nphi, 0))
+            nus.append(nu_pts)
             Jsyms.append(Jsym)
             Hsyms.append(Hsym)
             Vsyms.append(Vsym)
@@ -818,9 +835,9 @@ class CollocationNLP:
 
     def _solver(self, warm: bool) -> ca.Function:
         """IPOPT (or fatrop) solver (cold, or warm-start settings), created lazily and cached."""
-        if self.stage_tf:
+        if self.fatrop:
             warm = False  # fatrop has no warm-start options: one solver serves both
-        if warm not in self._solvers and self.stage_tf:
+        if warm not in self._solvers and self.fatrop:
             self._stage = StageOrder(self)
             self._solvers[warm] = self._stage.solver(self._nlp, fatrop_options(self.method))
         if warm not in self._solvers:
@@ -971,7 +988,7 @@ class CollocationNLP:
         warm = full
         if full:
             args.update(lam_x0=guess.lam_x, lam_g0=guess.lam_g)
-        elif duals is not None and not self.stage_tf:
+        elif duals is not None and not self.fatrop:
             args.update(lam_x0=duals[0], lam_g0=duals[1])
             warm = "coarse"
         solver = self._solver(warm=warm)
@@ -979,7 +996,7 @@ class CollocationNLP:
         if self._callback is not None:
             self._callback.iteration = 0
         with runtime.deferred():  # a signal stops IPOPT through the callback and is raised after it
-            if self.stage_tf:
+            if self.fatrop:
                 res = self._stage.from_stage(solver(**self._stage.to_stage(args)))
                 stats = self._stage.stats(solver)
             else:
@@ -1069,6 +1086,30 @@ class CollocationNLP:
         sol.path_violations = viol
         sol.path_violation_max = max(viol.values(), default=0.0)
         return sol
+
+
+def _cross_slots(LwP: ca.SX, nphi: int, npt: int):
+    """Per-point rows of the cross term ``L_wPhi`` (variables that multiply point values).
+
+    ``LwP`` (nw, nphi * npt), point p's values in columns ``p * nphi ...``. With one tf
+    every point meets the same rows (tf, free parameters); with one tf copy per mesh point
+    (``tf_layout='stage'``) each point meets its own interval's copy only. Returns ``q``,
+    the most rows any point meets; ``nu`` (nphi, q * npt), column ``p * q + j`` the
+    point's j-th row of ``LwP`` transposed (zero where the point has fewer rows); and
+    ``rows[j][p]``, that row's index (-1: none).
+    """
+    r, c = (np.asarray(v, int) for v in LwP.sparsity().get_triplet())
+    pt = c // nphi
+    per_point = [sorted(set(r[pt == q].tolist())) for q in range(npt)]
+    nr = max((len(v) for v in per_point), default=0)
+    rows = [[v[j] if j < len(v) else -1 for v in per_point] for j in range(nr)]
+    if not nr:
+        return 0, ca.SX(nphi, 0), rows
+    slot = np.array([per_point[q].index(int(rr)) for rr, q in zip(r, pt)], int)
+    ii, jj = (c % nphi), pt * nr + slot
+    order = np.lexsort((ii, jj))  # column-major: the order of the target's nonzeros
+    sp = ca.Sparsity.triplet(nphi, nr * npt, ii[order].tolist(), jj[order].tolist())
+    return nr, ca.SX(sp, LwP.nz[order.tolist()]), rows
 
 
 def _symbols(h: ca.Function):

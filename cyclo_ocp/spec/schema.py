@@ -236,6 +236,9 @@ class MeshSection(_Strict):
     coarse_duals: bool = Field(False, description="start the fine solve from the coarse optimum's multipliers too "
                                "(moved to the fine mesh; IPOPT warm start, monotone barrier from 1e-5): CP U-turn "
                                "at N = 50 in 34 instead of 56 fine iterations (docs/speed.md)")
+    tf_layout: Literal["single", "stage"] = Field("single", description="free final time as one variable "
+        "(single) or one copy per mesh point tied by tf_k = tf_k+1 (stage: a banded KKT matrix; 39 % less linear "
+        "algebra per iteration on the CP heave at N = 100, none at N = 50; another local optimum, docs/speed.md)")
     controls: Literal["constant", "continuous"] = Field("constant",
         description="one value per interval (constant) or a polynomial through the control nodes (continuous)")
     expand: bool = Field(True, description="derivatives: casadi only: expand the NLP to SX")

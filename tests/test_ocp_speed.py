@@ -1,0 +1,89 @@
+"""The per-stage final-time layout (``tf_layout='stage'``, issue 22): the same NLP optimum
+with a banded KKT matrix, its structured derivatives equal to CasADi's AD."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from cyclo_ocp.ocp import OCP, DirectCollocation, Objective, ellipse_keep_out
+
+
+def _rich_problem() -> OCP:
+    """Free tf, a Lagrange term, a Mayer term, a parameter, a path constraint, rate penalties."""
+    x, u, p = ca.SX.sym("x", 3), ca.SX.sym("u", 2), ca.SX.sym("p", 1)
+    f = ca.Function("f", [x, u, p], [ca.vertcat(x[1] * ca.cos(x[2]), p[0] * u[0] - x[1] ** 2, u[1] * x[1])])
+    ocp = OCP(f, 3, 2, params=[1.3],
+              objective=Objective(time_weight=0.5, lagrange=lambda x, u: u[0] ** 2 + ca.sin(x[2]) * u[1] ** 2,
+                                  mayer=lambda tf, xf: xf[0] ** 2 * tf, control_rate_weights=[0.1, 0.2]),
+              u_lb=-1, u_ub=1, tf=(0.5, 5.0))
+    ocp.fix_initial_state([0.0, 0.1, 0.2]).add_terminal_state([0, 1], [1.0, 0.0])
+    return ocp.add_path(ellipse_keep_out(3, 2, 0, 2, (0.5, 0.0), (0.1, 0.2)))
+
+
+def _min_time_double_integrator() -> OCP:
+    """Rest-to-rest over 1 m with |u| <= 1: tf = 2 s."""
+    x, u = ca.SX.sym("x", 2), ca.SX.sym("u", 1)
+    f = ca.Function("f", [x, u], [ca.vertcat(x[1], u)])
+    ocp = OCP(f, 2, 1, objective=Objective.min_time(), u_lb=-1.0, u_ub=1.0, tf=(0.1, 50.0))
+    return ocp.fix_initial_state([0.0, 0.0]).add_terminal_state([0, 1], [1.0, 0.0])
+
+
+@pytest.mark.parametrize("controls", ["constant", "continuous"])
+def test_stage_layout_structured_derivatives_match_casadi_ad(controls):
+    """One tf copy per mesh point: the assembled Jacobian and Hessian (each point's cross
+    term on its own interval's copy only) equal CasADi's AD of the whole NLP, and the
+    Hessian couples a copy with its own interval's variables only (banded)."""
+    ocp = _rich_problem()
+    mk = lambda d: DirectCollocation(intervals=5, controls=controls, derivatives=d,  # noqa: E731
+                                     tf_layout="stage", jit=False).transcribe(ocp)
+    a, b = mk("structured"), mk("casadi")
+    assert a.stage_tf and (a.nw, a.ng) == (b.nw, b.ng)
+    assert a.slices["tf"].stop - a.slices["tf"].start == a.N + 1
+    rng = np.random.default_rng(5)
+    w = rng.normal(size=a.nw) * 0.3
+    w[a.slices["tf"]] = 0.7 + 0.05 * rng.normal(size=a.N + 1)  # copies apart: each interval's own one counts
+    P = np.array([1.3, 2.0])
+    lf, lg = 0.9, rng.normal(size=a.ng)
+    sb = b._solver(False)
+    ga, Ja = a._deriv_opts["jac_g"](w, P)
+    gb, Jb = sb.get_function("nlp_jac_g")(w, P)
+    assert np.allclose(np.array(ga), np.array(gb), atol=1e-12)
+    assert np.allclose(Ja.full(), Jb.full(), atol=1e-10)
+    Ha = a._deriv_opts["hess_lag"](w, P, lf, lg)
+    Hb = sb.get_function("nlp_hess_l")(w, P, lf, lg)
+    assert np.allclose(Ha.full(), Hb.full(), atol=1e-9)
+    # the first copy meets interval 0's variables, never the last interval's collocation states
+    r0 = a.slices["tf"].start
+    m, nx = a.sch.n_colloc, a.nx
+    last_xc = range(a.slices["xc"].start + (a.N - 1) * m * nx, a.slices["xc"].stop)
+    H = ca.DM(Ha.sparsity(), 1).full()
+    H = H + H.T  # IPOPT gets the upper triangle
+    assert H[r0, a.slices["xc"].start:a.slices["xc"].start + m * nx].any()
+    assert not any(H[j, r0] or H[r0, j] for j in last_xc)
+
+
+def single_nw(ocp) -> int:
+    return DirectCollocation(intervals=20, jit=False, coarse_intervals=None).transcribe(ocp).nw
+
+
+def test_stage_layout_reaches_the_single_layout_optimum():
+    """Minimum time double integrator (tf = 2 s exactly on the bang-bang optimum): both
+    layouts, the coarse start included, reach the same optimum; a fixed final time keeps
+    one tf variable; an unknown layout is refused."""
+    ocp = _min_time_double_integrator()
+    single = DirectCollocation(intervals=20, tol=1e-10, jit=False).solve(ocp)
+    stage_nlp = DirectCollocation(intervals=20, tol=1e-10, jit=False, tf_layout="stage").transcribe(ocp)
+    stage = stage_nlp.solve()
+    assert single.success and stage.success
+    assert stage.coarse_iterations > 0  # the coarse start ran on the stage layout too
+    assert abs(stage.tf - 2.0) < 1e-6 and abs(stage.objective - single.objective) < 1e-7
+    assert np.asarray(stage.lam_x).size == stage_nlp.nw == single_nw(ocp) + 20
+    x, u = ca.SX.sym("x", 2), ca.SX.sym("u", 1)
+    fixed = OCP(ca.Function("f", [x, u], [ca.vertcat(x[1], u)]), 2, 1, objective=Objective.min_integral(lambda x, u: u**2), tf=1.0)
+    fixed.fix_initial_state([0.0, 0.0]).add_terminal_state([0, 1], [1.0, 0.0])
+    nlp = DirectCollocation(intervals=6, tf_layout="stage", jit=False).transcribe(fixed)
+    assert not nlp.stage_tf and nlp.slices["tf"].stop - nlp.slices["tf"].start == 1
+    with pytest.raises(ValueError, match="tf_layout"):
+        DirectCollocation(tf_layout="banded")
