@@ -24,7 +24,8 @@ Interleaved ratios (issue 22): after the single solves above, ours (``-O1``) and
 solve again in alternation (``CYCLO_OCP_BENCH_PAIRS`` pairs, default 3; ours first, then
 rockit first), and ``interleaved_speedup_over_rockit_*`` reports rockit's time over ours per
 pair (median, min, max, quartiles): a change of load hits both halves of a pair.
-Environment: ``CYCLO_OCP_BENCH_JIT=0`` solves ours without compiling the point functions
+Environment: ``CYCLO_OCP_BENCH_SET`` applies ``--set`` overrides to every problem file
+(:func:`bench_sets`); ``CYCLO_OCP_BENCH_JIT=0`` solves ours without compiling the point functions
 (default: compiled on a private empty cache, so ``ours_build_s`` is the first-run build;
 ``CYCLO_OCP_BENCH_WARM=1`` uses the shared cache instead).
 """
@@ -54,7 +55,7 @@ def problem_setup(name: str, force_map=None):
     from ..spec.solve import build_ocp
 
     where = str(ROOT / "problems" / f"{name}.yaml")
-    problem = load_problem(where)
+    problem = load_problem(where, bench_sets())
     prep = prepare(problem, where)
     if force_map is not None:
         from dataclasses import replace as dc_replace
@@ -63,6 +64,13 @@ def problem_setup(name: str, force_map=None):
         prep = dc_replace(prep, model=build_model(prep.model.config, force_map=force_map))
     ocp, guess = build_ocp(problem, prep, where)
     return problem, prep, ocp, guess
+
+
+def bench_sets() -> list[str]:
+    """``--set`` overrides of every OCP case's problem file from ``CYCLO_OCP_BENCH_SET``
+    (``;``-separated, e.g. ``ocp.mesh.tf_layout=stage;ocp.mesh.coarse_duals=true``): an
+    option measured against rockit in the same run. Rockit gets the same ``ocp.ipopt``."""
+    return [v.strip() for v in os.environ.get("CYCLO_OCP_BENCH_SET", "").split(";") if v.strip()]
 
 
 def stand_in_force_map(omega, phase, vx, vz):
@@ -285,6 +293,8 @@ def bench_ocp(name: str, N: int) -> dict:
 
     problem, prep, ocp, guess = problem_setup(name)
     out = {"case": f"ocp_{name}_N{N}", "N": N}
+    if bench_sets():
+        out["problem_sets"] = "; ".join(bench_sets())
     with _cold_cache():
         out.update(solve_ours(ocp, guess, problem, N))
         t0 = time.perf_counter()
