@@ -119,7 +119,7 @@ def solve_ours(ocp, guess, problem, N: int, jit: bool | None = None, coarse: int
     method = DirectCollocation(intervals=N, scheme="radau", degree=3, controls=m.controls, jit=jit,
                                coarse_intervals=nc, ipopt_options=opts or None, coarse_tol=m.coarse_tol,
                                coarse_ipopt_options=dict(m.coarse_ipopt) or None, coarse_duals=m.coarse_duals,
-                               tf_layout=m.tf_layout)
+                               tf_layout=m.tf_layout, state_bounds=m.state_bounds)
     t0 = time.perf_counter()
     nlp = method.transcribe(ocp)
     build = time.perf_counter() - t0

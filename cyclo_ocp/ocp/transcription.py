@@ -78,6 +78,7 @@ AUTO_COARSE_INTERVALS = 10
 DERIVATIVE_MODES = ("structured", "casadi")
 SOLVERS = ("ipopt", "fatrop")
 TF_LAYOUTS = ("single", "stage")
+STATE_BOUNDS = ("all", "mesh")
 
 
 # =========================================================================== progress callback
@@ -223,6 +224,12 @@ class DirectCollocation:
         Measured on the CP heave (docs/speed.md): MUMPS and IPOPT's own work per iteration
         about the same at N = 50, 39 % less at N = 100; another iterate path, so another
         of the nearby local optima. Not the default.
+    state_bounds : str
+        ``'all'`` (default): the state bounds hold at every mesh and collocation point.
+        ``'mesh'``: at the mesh points only (rockit's NLP), the collocation states are
+        free, so between mesh points the collocation polynomial may leave the bounds.
+        The fin heave's pitch runs along its -30 deg bound, and bounding every
+        collocation state keeps IPOPT's barrier busy there (docs/speed.md). Not the default.
     solver_options : dict, optional
         Extra fatrop options (e.g. ``{"mu_init": 0.1}``).
     accept_acceptable : bool
@@ -259,6 +266,7 @@ class DirectCollocation:
     control_degree: int | None = None
     solver: str = "ipopt"
     tf_layout: str = "single"
+    state_bounds: str = "all"
     solver_options: dict | None = None
     accept_acceptable: bool = False
     check_points_per_interval: int = 10
@@ -270,6 +278,8 @@ class DirectCollocation:
             raise ValueError(f"solver must be one of {SOLVERS}, not {self.solver!r}")
         if self.tf_layout not in TF_LAYOUTS:
             raise ValueError(f"tf_layout must be one of {TF_LAYOUTS}, not {self.tf_layout!r}")
+        if self.state_bounds not in STATE_BOUNDS:
+            raise ValueError(f"state_bounds must be one of {STATE_BOUNDS}, not {self.state_bounds!r}")
         if self.solver == "fatrop" and self.derivatives != "casadi":
             # CasADi's fatrop interface takes no user Jacobian/Hessian functions: it
             # differentiates the NLP itself, so the structured assembly cannot reach it
@@ -453,7 +463,8 @@ class CollocationNLP:
         """Hash of everything the multipliers depend on (layout and scaling)."""
         key = repr((self.sch.name, self.sch.degree, self.method.controls, self.cb.kind, self.cb.degree, self.nx,
                     self.nu, self.nfree, self.nw, self.ng, np.round(self.mesh, 14).tolist(), self.sx.tolist(),
-                    self.su.tolist(), self.sp.tolist(), self.st, obj_scale))
+                    self.su.tolist(), self.sp.tolist(), self.st, obj_scale)
+                   + ((("state_bounds", "mesh"),) if self.method.state_bounds == "mesh" else ()))
         return hashlib.sha1(key.encode()).hexdigest()[:16]
 
     # ---- symbolic construction: point sets and the outer function -------------------
@@ -802,7 +813,10 @@ class CollocationNLP:
         xml, xmu = np.tile(xl, N + 1), np.tile(xu, N + 1)
         xml[: self.nx], xmu[: self.nx] = x0l, x0u
         lbx[sl["xm"]], ubx[sl["xm"]] = xml, xmu
-        lbx[sl["xc"]], ubx[sl["xc"]] = np.tile(xl, m * N), np.tile(xu, m * N)
+        if self.method.state_bounds == "all":
+            lbx[sl["xc"]], ubx[sl["xc"]] = np.tile(xl, m * N), np.tile(xu, m * N)
+        else:  # 'mesh': the collocation states free (rockit's NLP; the bounds hold at mesh points only)
+            lbx[sl["xc"]], ubx[sl["xc"]] = -np.inf, np.inf
         # every coefficient within the control bounds: the whole polynomial is (convex hull)
         lbx[sl["u"]] = np.tile(ocp.u_lb / self.su, self.nc * N)
         ubx[sl["u"]] = np.tile(ocp.u_ub / self.su, self.nc * N)

@@ -239,6 +239,9 @@ class MeshSection(_Strict):
     tf_layout: Literal["single", "stage"] = Field("single", description="free final time as one variable "
         "(single) or one copy per mesh point tied by tf_k = tf_k+1 (stage: a banded KKT matrix; 39 % less linear "
         "algebra per iteration on the CP heave at N = 100, none at N = 50; another local optimum, docs/speed.md)")
+    state_bounds: Literal["all", "mesh"] = Field("all", description="state bounds at every mesh and collocation "
+        "point (all), or at the mesh points only as rockit does (mesh: between them the collocation polynomial may "
+        "leave the bounds; the fin heave in fewer iterations, docs/speed.md)")
     controls: Literal["constant", "continuous"] = Field("constant",
         description="one value per interval (constant) or a polynomial through the control nodes (continuous)")
     expand: bool = Field(True, description="derivatives: casadi only: expand the NLP to SX")

@@ -136,7 +136,7 @@ def method_for(problem: Problem, progress=None) -> DirectCollocation:
     return DirectCollocation(intervals=m.intervals, scheme=m.scheme, degree=m.degree, controls=m.controls,
                              coarse_intervals=m.coarse_intervals, coarse_tol=m.coarse_tol, threads=m.threads,
                              coarse_ipopt_options=dict(m.coarse_ipopt) or None, coarse_duals=m.coarse_duals,
-                             tf_layout=m.tf_layout, expand=m.expand, derivatives=m.derivatives,
+                             tf_layout=m.tf_layout, state_bounds=m.state_bounds, expand=m.expand, derivatives=m.derivatives,
                              jit=m.jit, quiet=True, progress=progress, ipopt_options=dict(problem.ocp.ipopt) or None,
                              accept_acceptable=problem.ocp.accept_acceptable,
                              solver=problem.ocp.solver, solver_options=dict(problem.ocp.fatrop) or None)
