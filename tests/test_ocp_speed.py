@@ -87,3 +87,40 @@ def test_stage_layout_reaches_the_single_layout_optimum():
     assert not nlp.stage_tf and nlp.slices["tf"].stop - nlp.slices["tf"].start == 1
     with pytest.raises(ValueError, match="tf_layout"):
         DirectCollocation(tf_layout="banded")
+
+
+def test_state_bounds_on_mesh_points_only():
+    """``state_bounds='mesh'`` frees the collocation states and keeps the mesh points'
+    bounds: with a speed limit the bounded velocity touches it at mesh points, and the
+    optimum is no worse than with every collocation state bounded (a looser NLP)."""
+    x, u = ca.SX.sym("x", 2), ca.SX.sym("u", 1)
+    f = ca.Function("f", [x, u], [ca.vertcat(x[1], u)])
+
+    def speed_limited():
+        ocp = OCP(f, 2, 1, objective=Objective.min_time(), u_lb=-1.0, u_ub=1.0, tf=(0.1, 50.0),
+                  x_lb=[-np.inf, -0.6], x_ub=[np.inf, 0.6])
+        return ocp.fix_initial_state([0.0, 0.0]).add_terminal_state([0, 1], [1.0, 0.0])
+
+    nlp_all = DirectCollocation(intervals=12, jit=False, tol=1e-10).transcribe(speed_limited())
+    nlp_mesh = DirectCollocation(intervals=12, jit=False, tol=1e-10, state_bounds="mesh").transcribe(speed_limited())
+    xc, xm = nlp_mesh.slices["xc"], nlp_mesh.slices["xm"]
+    assert np.all(np.isinf(nlp_mesh.lbx[xc])) and np.all(np.isfinite(nlp_all.lbx[xc][1::2]))
+    assert np.array_equal(nlp_mesh.lbx[xm], nlp_all.lbx[xm])
+    a, b = nlp_all.solve(), nlp_mesh.solve()
+    assert a.success and b.success
+    # exact continuous optimum: accelerate to 0.6 m/s, cruise, brake: tf = 1/0.6 + 0.6 s
+    assert abs(a.tf - (1 / 0.6 + 0.6)) < 0.05 and b.tf <= a.tf + 1e-9
+    assert np.max(np.abs(b.x_mesh[:, 1])) <= 0.6 + 1e-7
+    assert a.signature != b.signature  # multipliers of one are no full warm start of the other
+    with pytest.raises(ValueError, match="state_bounds"):
+        DirectCollocation(state_bounds="none")
+
+
+def test_bench_set_overrides_reach_the_problem(monkeypatch):
+    """``CYCLO_OCP_BENCH_SET`` applies --set overrides to the OCP bench cases' problem files."""
+    from cyclo_ocp.benchmarks.ocp_cases import bench_sets, problem_setup
+
+    monkeypatch.setenv("CYCLO_OCP_BENCH_SET", "ocp.mesh.tf_layout=stage; ocp.mesh.state_bounds=mesh")
+    assert bench_sets() == ["ocp.mesh.tf_layout=stage", "ocp.mesh.state_bounds=mesh"]
+    problem = problem_setup("heave_sp")[0]
+    assert (problem.ocp.mesh.tf_layout, problem.ocp.mesh.state_bounds) == ("stage", "mesh")
