@@ -1,6 +1,6 @@
 """How far a run took the CP surrogate outside the envelope it was fitted over.
 
-The surrogate (``data/propeller/cp_surrogate.json``) is a polynomial fit of the
+The surrogate (``data/propeller/cp_surrogate_energy.json``; the former direct fit ``cp_surrogate.json``) is a polynomial fit of the
 reference model over |rotor speed| <= rpm_max and hub inflow |V| <= v_max; outside
 that box it extrapolates and its forces and power are not to be trusted. The hub
 inflow is the free stream a rotor sees, ``-(U_r + Omega x r_hub)`` in the rotor
