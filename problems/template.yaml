@@ -15,6 +15,8 @@ vehicle:
   name: explorer_cp                 # explorer_sp (fins + screw) or explorer_cp (+ four CPs), or a YAML path
   neutral_buoyancy: false           # true sets the displacement to the wet mass (explorer_cp already is)
   overrides: {}                     # vehicle-file values by dotted key, e.g. {hull.crossflow_drag_coefficient: 0.9}
+  cp_thrust_scale: 1.0              # factor on every CP force, 0.3-3 (a sensitivity study: docs/studies.md)
+  cp_power_scale: 1.0               # factor on every CP shaft power, 0.3-3
 
 environment:
   current_m_s: [0.0, 0.0, 0.0]      # constant current in NED (north, east, down)

@@ -77,7 +77,8 @@ def build_plant(nominal: VehicleModel, waves: WaveField, dt: float, settings: Pl
     name = cfg0.name
     cfg = load_vehicle_config(name, over, neutral_buoyancy)
     # keep the nominal mass properties (the problem's buoyancy choice is already in cfg0)
-    cfg = cfg.model_copy(update={"mass": cfg0.mass})
+    # and the problem's CP-model scale factors (the plant's CPs are scaled as the controller's)
+    cfg = cfg.model_copy(update={"mass": cfg0.mass, "cp_scale": cfg0.cp_scale})
     fmap = None
     if nominal.cps and settings.cp_map == "reference":
         fmap = reference_force_map()

@@ -11,7 +11,7 @@ from ..sim.integrate import Trajectory, simulate, state_vector
 from ..sim.metrics import manoeuvre_figures
 from ..sim.schedule import ControlSchedule, ScheduleError, build_schedule
 from ..vehicle.autopilot import AutopilotSettings, closed_loop
-from ..vehicle.config import VehicleConfigError, load_vehicle_config
+from ..vehicle.config import CPModelScale, VehicleConfig, VehicleConfigError, load_vehicle_config
 from ..vehicle.model import VehicleModel, model_for
 from ..vehicle.trim import Trim, solve_trim
 from .errors import ProblemError
@@ -43,7 +43,15 @@ def load_model(problem: Problem, where: str) -> VehicleModel:
         else:
             key = "vehicle.name"
         raise ProblemError(where, key, str(exc)) from None
-    return model_for(cfg)
+    return model_for(with_cp_scale(cfg, problem))
+
+
+def with_cp_scale(cfg: VehicleConfig, problem: Problem) -> VehicleConfig:
+    """``cfg`` with the problem's CP force and power factors (unchanged when both are 1)."""
+    sec = problem.vehicle
+    if sec.cp_thrust_scale == 1.0 and sec.cp_power_scale == 1.0:
+        return cfg
+    return cfg.model_copy(update={"cp_scale": CPModelScale(thrust=sec.cp_thrust_scale, power=sec.cp_power_scale)})
 
 
 def check_channels(model: VehicleModel, keys: list[str], where: str, field: str) -> None:

@@ -17,6 +17,7 @@ from typing import Literal
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from ..names import STATE_KEYS
+from ..vehicle.config import CP_SCALE_RANGE
 
 # The CP surrogate is fitted for hub inflow up to 2.5 m/s (cyclo_ocp.sim.envelope; a
 # test keeps the two equal), which is also Explorer's top speed (seed section 3.2): a
@@ -46,6 +47,11 @@ class VehicleSection(_Strict):
     neutral_buoyancy: bool = Field(False, description="displacement = wet mass (seed section 4.1)")
     overrides: dict[str, float | list[float]] = Field(default_factory=dict,
         description="vehicle-file values by dotted key, e.g. hull.crossflow_drag_coefficient")
+    cp_thrust_scale: float = Field(1.0, ge=CP_SCALE_RANGE[0], le=CP_SCALE_RANGE[1],
+        description="factor on every CP force (surrogate, reference map, NMPC plant): a sensitivity study of the "
+                    "CP model's error (docs/studies.md)")
+    cp_power_scale: float = Field(1.0, ge=CP_SCALE_RANGE[0], le=CP_SCALE_RANGE[1],
+        description="factor on every CP shaft power (and so on its reaction torque), as cp_thrust_scale")
 
 
 class Environment(_Strict):

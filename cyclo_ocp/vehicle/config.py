@@ -150,6 +150,18 @@ class ControlLimits(_Strict):
     cp_limit_rpm: SPositive
 
 
+# Bounds of the CP-model scale factors: a sensitivity study's range (the CP model misses
+# Benedict's measured hover thrust by -42 / -29 %, docs/studies.md), not a vehicle's.
+CP_SCALE_RANGE = (0.3, 3.0)
+
+
+class CPModelScale(_Strict):
+    """Factors on the CP model's mean force and shaft power (1.0: the model as fitted)."""
+
+    thrust: float = Field(1.0, ge=CP_SCALE_RANGE[0], le=CP_SCALE_RANGE[1])
+    power: float = Field(1.0, ge=CP_SCALE_RANGE[0], le=CP_SCALE_RANGE[1])
+
+
 class VehicleConfig(_Strict):
     name: str
     description: str = ""
@@ -163,6 +175,8 @@ class VehicleConfig(_Strict):
     cps: list[CPSpec] = []
     cp_positions_source: str = ""
     controls: ControlLimits
+    # set from the problem file (vehicle.cp_thrust_scale, vehicle.cp_power_scale); the shipped files leave it out
+    cp_scale: CPModelScale = CPModelScale()
 
 
 class VehicleConfigError(ValueError):

@@ -81,6 +81,8 @@ class CPParams:
     name: str
     position: tuple
     spin: int
+    thrust_scale: float = 1.0   # factor on the force map's (fx, fz): a sensitivity study's knob
+    power_scale: float = 1.0    # factor on its shaft power (and so on the reaction torque)
 
 
 @dataclass(eq=False)  # hashed by identity: caches of derived CasADi functions key on it
@@ -238,7 +240,7 @@ def build_model(cfg: VehicleConfig, force_map: Callable | None = None) -> Vehicl
         sc = ScrewParams(s.diameter_m.value, s.position_m.value, s.wake_fraction.value,
                          s.thrust_deduction.value, s.kt0.value, s.j_t0.value, s.kq0.value,
                          s.j_q0.value, s.torque_factor.value)
-    cps = [CPParams(c.name, c.position_m, c.spin) for c in cfg.cps]
+    cps = [CPParams(c.name, c.position_m, c.spin, cfg.cp_scale.thrust, cfg.cp_scale.power) for c in cfg.cps]
     if cps and force_map is None:
         force_map = _default_force_map()
     channels = _channels(cfg)
