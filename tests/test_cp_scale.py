@@ -1,12 +1,11 @@
 """The CP-model scale factors (vehicle.cp_thrust_scale, vehicle.cp_power_scale) act where CP loads are used."""
 
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from cyclo_ocp.spec.errors import ProblemError
 from cyclo_ocp.spec.loading import load_problem
 from cyclo_ocp.spec.prepare import load_model
 from cyclo_ocp.spec.reference_check import reference_model
@@ -77,8 +76,8 @@ def test_thrust_and_power_scale_act_on_the_cp_loads(make_ref):
     assert not np.allclose(tau_p[4], tau0[4])  # pitch moment carries the (scaled) reaction torque
 
 
-def test_factor_outside_the_range_exits_2():
-    proc = subprocess.run([sys.executable, "-m", "cyclo_ocp.solve", str(HEAVE), "--set", "vehicle.cp_thrust_scale=5"],
-                          capture_output=True, text=True, cwd=ROOT)
-    assert proc.returncode == 2
-    assert "vehicle.cp_thrust_scale" in proc.stderr and "Traceback" not in proc.stderr
+@pytest.mark.parametrize("bad", ["vehicle.cp_thrust_scale=5", "vehicle.cp_power_scale=0.1"])
+def test_factor_outside_the_range_is_refused_naming_the_key(bad):
+    with pytest.raises(ProblemError) as exc:
+        load_problem(HEAVE, [bad])
+    assert exc.value.key == bad.split("=")[0]
