@@ -88,8 +88,11 @@ def fmt(v, digits=3):
     return "-" if v is None else f"{v:.{digits}g}"
 
 
-def table(title: str, series: dict, unit: str) -> str:
-    """Markdown: factor -> value and change vs 1.0 for each headline of ``series``."""
+def table(title: str, series: dict, unit: str, none_text: str = "not solved") -> str:
+    """Markdown: factor -> value and change vs 1.0 for each headline of ``series``.
+
+    A factor a headline has no entry for reads "not run"; an entry of None ``none_text``.
+    """
     factors = sorted({f for s in series.values() for f in s if f is not None})
     head = "| factor | " + " | ".join(f"{k} ({unit})" if unit else k for k in series) + " |"
     lines = [f"**{title}**", "", head, "|---" * (len(series) + 1) + "|"]
@@ -98,8 +101,49 @@ def table(title: str, series: dict, unit: str) -> str:
         for s in series.values():
             v, ref = s.get(f), s.get(1.0)
             p = pct(v, ref)
-            cells.append("not solved" if v is None else (fmt(v, 4) + ("" if f == 1.0 or p is None else f" ({p:+.1f} %)")))
+            if f not in s:
+                cells.append("not run")
+                continue
+            cells.append(none_text if v is None else (fmt(v, 4) + ("" if f == 1.0 or p is None else f" ({p:+.1f} %)")))
         lines.append(f"| {f:g} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def finished_runs(folder: Path, data: dict) -> list[dict]:
+    """Every finished station-keeping run in ``folder`` (the searches' and any run beside them)."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from cp_scale_station_keeping import run_point
+
+    runs = []
+    for summary in sorted(folder.glob("*_f*/summary.json")):
+        what, value, factor = summary.parent.name.rsplit("_", 2)
+        runs.append(run_point(folder, float(factor[1:]), what, float(value), data["duration_s"], data["settling_s"]))
+    return runs
+
+
+def station_keeping_runs(runs: list[dict]) -> str:
+    """Markdown: every station-keeping run, factor by disturbance: depth RMS and what was missed."""
+    lines = []
+    for what, label in (("hs_m", "Hs (m), head seas, 0.3 m/s current"), ("current_m_s", "head current (m/s), Hs 1 m")):
+        sel = [r for r in runs if r["what"] == what]
+        values = sorted({r["value"] for r in sel})
+        factors = sorted({r["factor"] for r in sel})
+        lines += [f"**Station-keeping runs: {label}; position RMS / depth RMS (m), targets**", "",
+                  "| factor | " + " | ".join(f"{v:g}" for v in values) + " |", "|---" * (len(values) + 1) + "|"]
+        for f in factors:
+            cells = []
+            for v in values:
+                r = next((r for r in sel if r["factor"] == f and r["value"] == v), None)
+                if r is None:
+                    cells.append("-")
+                    continue
+                verdict = "met" if r["targets_met"] else ("missed: " + ", ".join(r["missed"]) if r["missed"]
+                                                          else "missed: oscillation")
+                cells.append(f"{r['position_error_rms_m']:.3f} / {r['depth_error_rms_m']:.3f}, {verdict}")
+            lines.append(f"| {f:g} | " + " | ".join(cells) + " |")
+        lines.append("")
     return "\n".join(lines)
 
 
@@ -189,8 +233,12 @@ def main(argv=None) -> int:
         names = {"hs_m": "largest head-sea Hs held (m)", "current_m_s": "largest head current held (m/s)"}
         series = {names[w]: {float(f): v for f, v in d.items()} for w, d in data["limits"].items()}
         out.append(table(f"Station keeping ({data['duration_s']:g} s runs, {data['settling_s']:g} s settling)",
-                         series, ""))
+                         series, "", none_text="none on the grid"))
+        runs = finished_runs(lim.parent, data)
+        out.append(station_keeping_runs(runs))
         bands.update({f"station keeping: {k}": v for k, v in series.items()})
+        bands["station keeping: depth RMS in Hs 2 m (m)"] = {
+            r["factor"]: r["depth_error_rms_m"] for r in runs if r["what"] == "hs_m" and r["value"] == 2.0}
     print("\n\n".join(out))
     if args.figure:
         plot({k: v for k, v in bands.items() if any(x is not None for x in v.values())}, args.figure)

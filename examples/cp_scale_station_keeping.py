@@ -28,7 +28,7 @@ PROBLEM = ROOT / "problems" / "station_keeping.yaml"
 # the disturbances searched: wave height (head seas, the shipped 0.3 m/s current) and
 # head current (the shipped Hs 1 m sea); values on a grid, start near the factor-1 limit
 SEARCHES = {
-    "hs_m": {"grid": [1.5, 2.0, 2.5, 3.0, 3.5], "start": 2.5,
+    "hs_m": {"grid": [1.0, 1.5, 2.0, 2.5, 3.0, 3.5], "start": 2.5,
              "sets": lambda v: [f"mpc.waves.hs_m={v}"]},
     "current_m_s": {"grid": [1.1, 1.4, 1.7, 2.0], "start": 1.4,
                     "sets": lambda v: [f"environment.current_m_s=[{-v}, 0.0, 0.0]"]},
