@@ -32,6 +32,11 @@ FINS = {0.8: {"final_time_s": 14.9, "figures.area_m2": 136.0},
         2.0: {"final_time_s": 14.5, "figures.area_m2": 136.0}}
 
 
+# Study (a')'s time crossover from four starts per point (docs/studies.md): the factor-1
+# reference of the figure's band when the two-start factor-1 points do not bracket one
+TIME_CROSSOVER_4_STARTS = 1.53
+
+
 def read_rows(path: Path) -> list[dict]:
     if not path.is_file():
         return []
@@ -152,7 +157,7 @@ def plot(bands: dict, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     names = list(bands)
-    fig, ax = plt.subplots(figsize=(8.5, 0.42 * len(names) + 1.4))
+    fig, ax = plt.subplots(figsize=(10.5, 0.42 * len(names) + 1.6))
     colours = {0.7: "tab:red", 0.85: "tab:orange", 1.15: "tab:cyan", 1.3: "tab:blue"}
     for i, name in enumerate(names):
         s = bands[name]
@@ -166,7 +171,8 @@ def plot(bands: dict, path: Path) -> None:
                     label=f"factor {f:g}" if i == 0 or f not in ax.get_legend_handles_labels()[1] else None)
         missing = [f for f, v in s.items() if v is None]
         if missing:
-            ax.text(1.0, i, "  not solved at " + ", ".join(f"{f:g}" for f in missing), va="center", fontsize=7,
+            what = "beyond the solved speeds" if "crossover" in name else "not solved"
+            ax.text(0.99, i, f"{what} at " + ", ".join(f"{f:g}" for f in missing), va="center", fontsize=7,
                     transform=ax.get_yaxis_transform(), ha="right")
     ax.axvline(0.0, color="k", lw=0.8)
     ax.set_yticks(range(len(names)), names, fontsize=8)
@@ -175,7 +181,7 @@ def plot(bands: dict, path: Path) -> None:
     ax.set_title("Headlines with CP force and power scaled together by 0.7-1.3", fontsize=10)
     handles, labels = ax.get_legend_handles_labels()
     uniq = dict(zip(labels, handles))
-    ax.legend([uniq[k] for k in sorted(uniq)], sorted(uniq), fontsize=7, loc="lower right")
+    ax.legend([uniq[k] for k in sorted(uniq)], sorted(uniq), fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     ax.grid(axis="x", alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -208,13 +214,17 @@ def main(argv=None) -> int:
                 series[name] = s
             out.append(table(f"Scaled one at a time: CP {label}", series, ""))
     cross = {}
-    for sweep, column, label in (("cp_scale_time_crossover", "final_time_s", "time crossover, CP + screw vs fins"),
-                                 ("cp_scale_area_crossover", "figures.area_m2", "area crossover, CPs alone vs fins")):
+    for sweep, column, label in (("cp_scale_time_crossover", "final_time_s", "time crossover, CP+screw vs fins"),
+                                 ("cp_scale_area_crossover", "figures.area_m2", "area crossover, CPs vs fins")):
         rows = read_rows(args.runs / sweep / "points.csv")
         if rows:
             res = crossover_by_factor(rows, column)
             cross[label] = res
-            bands[f"{label} (m/s)"] = {f: v[0] for f, v in res.items()}
+            band = {f: v[0] for f, v in res.items()}
+            if column == "final_time_s" and band.get(1.0) is None:
+                band[1.0] = TIME_CROSSOVER_4_STARTS
+                label += " (1.0: study (a'))"
+            bands[f"{label} (m/s)"] = band
     if cross:
         lines = ["**Crossover speeds (m/s)**", "", "| factor | " + " | ".join(cross) + " |",
                  "|---" * (len(cross) + 1) + "|"]
@@ -230,14 +240,14 @@ def main(argv=None) -> int:
     lim = args.runs / "sk" / "limits.json"
     if lim.is_file():
         data = json.loads(lim.read_text())
-        names = {"hs_m": "largest head-sea Hs held (m)", "current_m_s": "largest head current held (m/s)"}
+        names = {"hs_m": "largest Hs held (m)", "current_m_s": "largest head current held (m/s)"}
         series = {names[w]: {float(f): v for f, v in d.items()} for w, d in data["limits"].items()}
         out.append(table(f"Station keeping ({data['duration_s']:g} s runs, {data['settling_s']:g} s settling)",
                          series, "", none_text="none on the grid"))
         runs = finished_runs(lim.parent, data)
         out.append(station_keeping_runs(runs))
         bands.update({f"station keeping: {k}": v for k, v in series.items()})
-        bands["station keeping: depth RMS in Hs 2 m (m)"] = {
+        bands["station keeping: depth RMS, Hs 2 m (m)"] = {
             r["factor"]: r["depth_error_rms_m"] for r in runs if r["what"] == "hs_m" and r["value"] == 2.0}
     print("\n\n".join(out))
     if args.figure:
