@@ -81,3 +81,16 @@ def test_factor_outside_the_range_is_refused_naming_the_key(bad):
     with pytest.raises(ProblemError) as exc:
         load_problem(HEAVE, [bad])
     assert exc.value.key == bad.split("=")[0]
+
+
+def test_nmpc_plant_keeps_the_factors():
+    """The closed loop's plant (reference map, perturbed hull) is scaled as the controller's model."""
+    from cyclo_ocp.nmpc.plant import build_plant
+    from cyclo_ocp.nmpc.waves import WaveField, WaveSettings
+
+    base, thrust = _model(), _model(thrust=1.3)
+    x, u = _point(base)
+    waves = WaveField(WaveSettings())
+    tau0, _ = _cp_loads(build_plant(base, waves, 0.25).vehicle, x, u)
+    tau_t, _ = _cp_loads(build_plant(thrust, waves, 0.25).vehicle, x, u)
+    np.testing.assert_allclose(tau_t[:3], 1.3 * tau0[:3], rtol=1e-12, atol=1e-12)
