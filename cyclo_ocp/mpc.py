@@ -113,6 +113,7 @@ def main(args) -> int:
         summary["heading"] = sec.heading
         if sec.heading == "free" and len(res.x_ref):   # the weather-optimal heading it ended on
             summary["heading_reference_final_deg"] = float(math.degrees(res.x_ref[-1, 5]))
+            summary.update(scenario.heading_summary(parts.reference))
         summary["plant_perturbation"] = {k: v for k, v in parts.plant.factors.items()}
         summary["build_s"] = parts.build_s
         summary.update(parts.info)

@@ -148,10 +148,13 @@ def _reference(problem: Problem, sec, pm, where: str):
         hold[0:3] = sec.hold_position_m if sec.hold_position_m is not None else problem.initial.position_m
         hold[5] = sec.hold_heading_deg * DEG
         if sec.heading == "free":
-            from .weather import WeatherSettings, WeatherVaneReference
+            from .weather import HoldingPower, WeatherSettings, WeatherVaneReference
 
             sector = None if sec.heading_sector_deg is None else tuple(a * DEG for a in sec.heading_sector_deg)
-            return WeatherVaneReference(HoldPoint(hold), WeatherSettings(sector_rad=sector), sec.sample_time_s)
+            ws = WeatherSettings(sector_rad=sector)
+            # the least-power choice needs the prediction model (None: a set-up check only)
+            power = HoldingPower(pm, ws) if pm is not None else None
+            return WeatherVaneReference(HoldPoint(hold), ws, sec.sample_time_s, power)
         return HoldPoint(hold)
     from ..ocp.solution import Solution
 
@@ -348,3 +351,12 @@ def targets_met(targets: dict, oscillation: dict | None) -> bool | None:
     if not targets:
         return None
     return all(v["met"] for v in targets.values()) and oscillation is None
+
+
+def heading_summary(reference) -> dict:
+    """A free heading's rule and its estimated holding power, chosen against held (summary.json)."""
+    if not hasattr(reference, "summary"):
+        return {}
+    out = reference.summary()
+    out.pop("heading_reference_final_deg", None)   # the loop's own record of it is kept
+    return out

@@ -1,25 +1,33 @@
-"""Weather-optimal heading: the hold point's heading follows the environment's mean load.
+"""Weather-optimal heading: the hold point's heading goes where holding costs least power.
 
 Fossen and Strand's weather-optimal positioning (Automatica 2001; Strand and Fossen 1999)
-lets a station-keeping vessel turn until the mean environmental force acts along its
-strongest axis, so the actuators need not fight a side load. Here the mean load is read
-from the estimator: the EKF's current is an *apparent* current (the real current plus
-whatever constant unmodelled force the vehicle feels, Pannocchia and Rawlings 2003), so its
-direction is the direction of the mean load on the hull. The heading reference is turned
-to face it (bow into the apparent current), low-pass filtered, rate limited and kept
-inside an optional allowed sector. The NMPC then tracks that heading with its usual cost,
-with the position weights turned into the reference heading's frame (``MPCSettings.
-position_frame``), so the heavier weight stays on the vehicle's sway axis.
+lets a station-keeping vessel turn until the mean environmental force acts along an axis
+its actuators meet cheaply. Here the mean load is read from the estimator: the EKF's
+current is an *apparent* current (the real current plus whatever constant unmodelled force
+the vehicle feels, Pannocchia and Rawlings 2003), so it stands for the mean load on the hull.
 
-Angles in rad inside, degrees only at the edge (``sector_deg``).
+Which heading is cheapest is not assumed (bow into the load) but estimated
+(:class:`HoldingPower`): for each heading relative to the load, the controller's own
+prediction model is trimmed at rest, level, in the apparent current, for the least shaft
+power plus a penalty on the part of the load the actuators cannot balance there. The table
+over relative headings is built one trim per sample (continuation round the circle), and
+rebuilt when the load's speed changes. The reference then turns (rate limited, inside an
+optional allowed sector) to the cheapest allowed heading; among headings whose cost is
+within a tolerance of the cheapest it takes the one needing the least turn, so a load from
+astern is held stern-to when that costs no more than turning round.
+
+Angles in rad inside, degrees only at the edge (``sector_deg``, summary figures).
 """
 
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
+
+from ..names import NX
 
 
 @dataclass(frozen=True)
@@ -27,9 +35,14 @@ class WeatherSettings:
     """How the free heading is chosen (SI)."""
 
     sector_rad: tuple | None = None        # (min, max) clockwise from min to max, NED; None: any heading
-    time_constant_s: float = 8.0           # low-pass of the load direction
+    time_constant_s: float = 8.0           # low-pass of the load direction and speed
     max_rate_rad_s: float = math.radians(8.0)   # rate limit of the heading reference
     min_load_m_s: float = 0.05             # below this apparent current the heading is kept
+    step_rad: float = math.radians(15.0)   # spacing of the relative headings of the power table
+    unbalanced_w_per_n2: float = 100.0     # cost of a load the trim cannot balance (W per N^2, N m^2)
+    equal_rel: float = 0.2                 # headings within equal_rel * least + equal_abs_w of the
+    equal_abs_w: float = 5.0               # least cost count as equally good: the least turn wins
+    rebuild_rel: float = 0.25              # rebuild the table when the load speed moves this much
 
 
 def wrap(angle: float) -> float:
@@ -50,34 +63,243 @@ def in_sector(angle: float, sector: tuple | None) -> float:
     return wrap(lo) if abs(wrap(angle - lo)) <= abs(wrap(angle - hi)) else wrap(hi)
 
 
+def inside(angle: float, sector: tuple | None) -> bool:
+    """Whether ``angle`` lies in ``sector`` (min -> max clockwise; None: everywhere)."""
+    if sector is None:
+        return True
+    lo, hi = sector
+    return (angle - lo) % (2.0 * math.pi) <= (hi - lo) % (2.0 * math.pi) + 1e-12
+
+
+def turn_toward(psi: float, goal: float, max_step: float, sector: tuple | None) -> float:
+    """``psi`` moved toward ``goal`` by at most ``max_step`` (rad), the way that stays in ``sector``.
+
+    Inside a sector the turn goes along the sector's arc (never the shorter way out through
+    the forbidden side); outside it, or with no sector, the shorter way round."""
+    delta = wrap(goal - psi)
+    if sector is not None and inside(psi, sector) and inside(goal, sector):
+        lo = sector[0]
+        delta = ((goal - lo) % (2.0 * math.pi)) - ((psi - lo) % (2.0 * math.pi))
+    return wrap(psi + float(np.clip(delta, -max_step, max_step)))
+
+
 def load_heading(current_ned: np.ndarray) -> float:
     """The heading that faces a (apparent) current flowing along ``current_ned`` (rad)."""
     return math.atan2(-float(current_ned[1]), -float(current_ned[0]))
 
 
+def turn_length(psi: float, goal: float, sector: tuple | None) -> float:
+    """The angle (rad) :func:`turn_toward` turns through from ``psi`` to ``goal``."""
+    if sector is not None and inside(psi, sector) and inside(goal, sector):
+        lo = sector[0]
+        return abs(((goal - lo) % (2.0 * math.pi)) - ((psi - lo) % (2.0 * math.pi)))
+    return abs(wrap(goal - psi))
+
+
+class HoldingPower:
+    """The estimated cost of holding station at rest at a heading ``beta`` off the load.
+
+    One small NLP on the controller's prediction model ``pm`` (Cartesian controls, its CP
+    surrogate): at rest, level, at heading ``-beta`` in an apparent current of speed ``V``
+    from 000, find the controls that minimise
+
+        J = P(u) + w |tau(u)|^2,     tau = M nu_dot  (N, N m: the unbalanced load)
+
+    within the control bounds (CP speed circle, fin and screw limits), P the model's shaft
+    power (W) and w = ``unbalanced_w_per_n2``. J at the returned controls is always an
+    achievable value (an upper bound on the minimum), even when IPOPT stops at its
+    iteration limit. A heading where the level vehicle cannot balance the load gets a large
+    J: in the closed loop it is held, if at all, by rolling and yawing, at a far higher power
+    (docs/mpc.md, the held rows of the sweep)."""
+
+    def __init__(self, pm, settings: WeatherSettings):
+        import casadi as ca
+
+        self.pm, self.s = pm, settings
+        veh = pm.vehicle
+        nu = pm.nu
+        lo, hi = np.zeros(nu), np.zeros(nu)
+        for i, j in pm.other_slots:
+            lo[i], hi[i] = veh.channels[j].lower, veh.channels[j].upper
+        wmax = []
+        for k, cp in enumerate(veh.cps):
+            ch = veh.channels[veh.channel_index(f"{cp.name}_speed")]
+            wmax.append(min(abs(ch.lower), abs(ch.upper)))
+            for i in pm.cp_slots[k]:
+                lo[i], hi[i] = -wmax[-1], wmax[-1]
+        u = ca.SX.sym("u", nu)
+        slack = ca.SX.sym("tau", 6)
+        q = ca.SX.sym("q", 2)                   # heading (rad), current speed from 000 (m/s)
+        x = ca.vertcat(ca.DM.zeros(5, 1), q[0], ca.DM.zeros(NX - 6, 1))
+        p = ca.vertcat(-q[1], 0, 0, ca.DM.zeros(3, 1), ca.DM.ones(pm.n_cp, 1))
+        tau = ca.DM(veh.mass_matrix) @ pm.f(x, u, p)[6:12]
+        power = pm.power(x, u, p)
+        w = settings.unbalanced_w_per_n2
+        # scaled to order 1 for IPOPT; the tiny control term picks one of equal-cost controls
+        cost = (power + w * ca.sumsqr(slack)) / 100.0 + 1e-6 * ca.sumsqr(u)
+        rim = [u[a] ** 2 + u[b] ** 2 for a, b in pm.cp_slots]
+        nlp = {"x": ca.vertcat(u, slack), "p": q, "f": cost, "g": ca.vertcat(tau - slack, *rim)}
+        self._solver = ca.nlpsol("holding_trim", "ipopt", nlp, {
+            "ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": 0, "ipopt.tol": 1e-6,
+            "ipopt.max_iter": 100})
+        self._eval = ca.Function("holding_eval", [u, q], [power, tau])
+        inf = np.full(6, np.inf)
+        self._lbx, self._ubx = np.r_[lo, -inf], np.r_[hi, inf]
+        self._lbg = np.zeros(6 + pm.n_cp)
+        self._ubg = np.r_[np.zeros(6), np.square(wmax)]
+        self.start = np.zeros(nu + 6)
+        for a, _ in pm.cp_slots:
+            self.start[a] = 0.4 * wmax[0] if wmax else 0.0   # spinning: at rest a CP has no thrust gradient
+        self.solve_s: list[float] = []
+
+    def trim(self, beta: float, speed: float, guess: np.ndarray | None = None) -> dict:
+        """The least-cost trim at ``beta`` (rad) off a load of ``speed`` (m/s): power (W),
+        unbalanced load (N, N m, norm), cost J (W), and the solution (a warm start)."""
+        t0 = time.perf_counter()
+        z0 = self.start if guess is None else guess
+        r = self._solver(x0=z0, p=[-beta, speed], lbx=self._lbx, ubx=self._ubx, lbg=self._lbg, ubg=self._ubg)
+        z = np.array(r["x"]).ravel()
+        u = z[:self.pm.nu]
+        power, tau = (np.array(v).ravel() for v in self._eval(u, [-beta, speed]))
+        self.solve_s.append(time.perf_counter() - t0)
+        p, unb = float(power[0]), float(np.linalg.norm(tau))
+        return {"power_W": p, "unbalanced_N": unb, "cost_W": p + self.s.unbalanced_w_per_n2 * unb ** 2, "z": z}
+
+
+class PowerTable:
+    """The holding cost at relative headings ``beta_i`` (rad) for a load speed, built one trim at a time.
+
+    Order: 0, +step, ..., +180 deg, then -step, ..., down to the last before 180, each warm
+    started from its neighbour (continuation round the circle)."""
+
+    def __init__(self, model: HoldingPower, speed: float):
+        self.model, self.speed = model, speed
+        n = int(round(2.0 * math.pi / model.s.step_rad))
+        self.betas = np.arange(n) * 2.0 * math.pi / n          # 0 .. 2 pi (exclusive)
+        half = n // 2
+        self._order = list(range(0, half + 1)) + list(range(n - 1, half, -1))
+        self.cost = np.full(n, np.nan)
+        self.power = np.full(n, np.nan)
+        self.unbalanced = np.full(n, np.nan)
+        self._z = {}
+
+    @property
+    def complete(self) -> bool:
+        return not self._order
+
+    def advance(self) -> None:
+        """One trim of the next relative heading."""
+        i = self._order.pop(0)
+        n = len(self.betas)
+        nb = (i - 1) % n if i <= n // 2 else (i + 1) % n          # the neighbour solved before it
+        r = self.model.trim(float(self.betas[i]), self.speed, self._z.get(nb))
+        self._z[i] = r["z"]
+        self.cost[i], self.power[i], self.unbalanced[i] = r["cost_W"], r["power_W"], r["unbalanced_N"]
+
+    def at(self, beta: float, which: str = "cost") -> float:
+        """The table's ``which`` (cost, power or unbalanced) at ``beta``: periodic linear interpolation."""
+        values = getattr(self, which)
+        b = beta % (2.0 * math.pi)
+        n = len(self.betas)
+        f = b / (2.0 * math.pi / n)
+        i = int(math.floor(f)) % n
+        a = f - math.floor(f)
+        return float((1.0 - a) * values[i] + a * values[(i + 1) % n])
+
+
 class WeatherVaneReference:
-    """A hold point whose heading is steered to face the estimated mean load.
+    """A hold point whose heading is steered to the least-power heading of the estimated mean load.
 
     Wraps a reference with ``states``/``controls``/``end_time`` (a :class:`HoldPoint`);
-    :meth:`observe` is called once per sample with the estimated current."""
+    :meth:`observe` is called once per sample with the estimated current. With no
+    ``power`` model (:class:`HoldingPower`) the heading faces the load (bow into it)."""
 
-    def __init__(self, base, settings: WeatherSettings, dt: float):
+    def __init__(self, base, settings: WeatherSettings, dt: float, power: HoldingPower | None = None):
         self.base, self.s, self.dt = base, settings, dt
         self.psi = float(base.states([0.0])[0][5])
+        self.held_psi = self.psi
         self._target = None        # filtered load direction (a unit vector, NED horizontal)
+        self._speed = None         # filtered load speed (m/s)
+        self.power = power
+        self.table: PowerTable | None = None      # the table in use
+        self._building: PowerTable | None = None  # the next one, one trim per sample
+        self.tables_built = 0
+        self.goal = None
 
     def observe(self, current_hat: np.ndarray) -> float:
         """Update the heading reference from the estimated current; returns it (rad)."""
         c = np.asarray(current_hat, float)[0:2]
-        if np.hypot(*c) >= self.s.min_load_m_s:
-            d = -c / np.hypot(*c)             # the direction the load comes from
+        speed = float(np.hypot(*c))
+        if speed >= self.s.min_load_m_s:
+            d = -c / speed                    # the direction the load comes from
             a = min(1.0, self.dt / self.s.time_constant_s)
             self._target = d if self._target is None else (1.0 - a) * self._target + a * d
-        if self._target is not None and np.hypot(*self._target) > 1e-9:
-            goal = in_sector(math.atan2(self._target[1], self._target[0]), self.s.sector_rad)
-            step = self.s.max_rate_rad_s * self.dt
-            self.psi = wrap(self.psi + float(np.clip(wrap(goal - self.psi), -step, step)))
+            self._speed = speed if self._speed is None else (1.0 - a) * self._speed + a * speed
+        if self._target is None or np.hypot(*self._target) <= 1e-9:
+            return self.psi
+        load_from = math.atan2(self._target[1], self._target[0])
+        if self.power is None:
+            goal = in_sector(load_from, self.s.sector_rad)
+        else:
+            self._advance_table()
+            goal = self.psi if self.table is None else self._cheapest(load_from)
+        self.goal = goal
+        self.psi = turn_toward(self.psi, goal, self.s.max_rate_rad_s * self.dt, self.s.sector_rad)
         return self.psi
+
+    def _advance_table(self) -> None:
+        """One trim of the table being built; a new table when the load speed has moved."""
+        if self._building is None:
+            ref_speed = None if self.table is None else self.table.speed
+            if ref_speed is None or abs(self._speed - ref_speed) > self.s.rebuild_rel * ref_speed:
+                self._building = PowerTable(self.power, self._speed)
+        if self._building is not None:
+            self._building.advance()
+            if self._building.complete:
+                self.table, self._building = self._building, None
+                self.tables_built += 1
+
+    def candidates(self, load_from: float) -> list:
+        """Allowed headings worth comparing (rad): the table's grid turned with the load, and the
+        sector's ends. Not the present heading: kept whenever it is near-equal, it would let the
+        reference wander by a grid step (from astern +-15 deg cost the model almost nothing)."""
+        heads = [wrap(load_from - b) for b in self.table.betas]
+        if self.s.sector_rad is not None:
+            heads += [wrap(a) for a in self.s.sector_rad]
+        return [h for h in heads if inside(h, self.s.sector_rad)] or [in_sector(self.psi, self.s.sector_rad)]
+
+    def cost_at(self, psi: float, load_from: float | None = None, which: str = "cost") -> float:
+        """The table's estimated holding cost (W; or power, W, or unbalanced load, N) at heading ``psi``."""
+        if load_from is None:
+            load_from = math.atan2(self._target[1], self._target[0])
+        return self.table.at(load_from - psi, which)
+
+    def _cheapest(self, load_from: float) -> float:
+        """The least-cost allowed heading; among near-equal ones the one needing the least turn."""
+        heads = self.candidates(load_from)
+        cost = np.array([self.cost_at(h, load_from) for h in heads])
+        least = float(np.min(cost))
+        near = [h for h, c in zip(heads, cost) if c <= least * (1.0 + self.s.equal_rel) + self.s.equal_abs_w]
+        return min(near, key=lambda h: turn_length(self.psi, h, self.s.sector_rad))
+
+    def summary(self) -> dict:
+        """The chosen heading and its estimated holding power against the held heading's (summary.json)."""
+        out = {"heading_rule": "face_load" if self.power is None else "least_power",
+               "heading_reference_final_deg": math.degrees(self.psi)}
+        if self.power is None or self.table is None or self._target is None:
+            return out
+        load_from = math.atan2(self._target[1], self._target[0])
+        est = lambda psi: {"heading_deg": math.degrees(psi),   # noqa: E731
+                           "power_W": self.cost_at(psi, load_from, "power"),
+                           "unbalanced_N": self.cost_at(psi, load_from, "unbalanced"),
+                           "cost_W": self.cost_at(psi, load_from)}
+        st = np.array(self.power.solve_s) * 1e3
+        out["heading_estimate"] = {
+            "load_from_deg": math.degrees(load_from), "load_speed_m_s": self.table.speed,
+            "chosen": est(self.psi), "held": est(self.held_psi),
+            "tables_built": self.tables_built, "trims": int(len(st)),
+            "trim_median_ms": float(np.median(st)), "trim_max_ms": float(np.max(st))}
+        return out
 
     def states(self, times) -> np.ndarray:
         X = self.base.states(times)
