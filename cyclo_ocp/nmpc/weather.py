@@ -29,6 +29,8 @@ import numpy as np
 
 from ..names import NX
 
+MAX_ITER = 150     # IPOPT iterations per trim (the trims measured take 15-100)
+
 
 @dataclass(frozen=True)
 class WeatherSettings:
@@ -127,7 +129,9 @@ class HoldingPower:
             wmax.append(min(abs(ch.lower), abs(ch.upper)))
             for i in pm.cp_slots[k]:
                 lo[i], hi[i] = -wmax[-1], wmax[-1]
-        u = ca.SX.sym("u", nu)
+        scale = np.maximum(np.abs(lo), np.abs(hi))
+        v = ca.SX.sym("v", nu)                  # the controls over their range: order 1 for IPOPT
+        u = ca.DM(scale) * v
         slack = ca.SX.sym("tau", 6)
         q = ca.SX.sym("q", 2)                   # heading (rad), current speed from 000 (m/s)
         x = ca.vertcat(ca.DM.zeros(5, 1), q[0], ca.DM.zeros(NX - 6, 1))
@@ -136,20 +140,23 @@ class HoldingPower:
         power = pm.power(x, u, p)
         w = settings.unbalanced_w_per_n2
         # scaled to order 1 for IPOPT; the tiny control term picks one of equal-cost controls
-        cost = (power + w * ca.sumsqr(slack)) / 100.0 + 1e-6 * ca.sumsqr(u)
-        rim = [u[a] ** 2 + u[b] ** 2 for a, b in pm.cp_slots]
-        nlp = {"x": ca.vertcat(u, slack), "p": q, "f": cost, "g": ca.vertcat(tau - slack, *rim)}
+        cost = (power + w * ca.sumsqr(slack)) / 100.0 + 1e-6 * ca.sumsqr(v)
+        rim = [v[a] ** 2 + v[b] ** 2 for a, b in pm.cp_slots]
+        nlp = {"x": ca.vertcat(v, slack), "p": q, "f": cost, "g": ca.vertcat(tau - slack, *rim)}
+        # a tight tolerance and no "acceptable" stop: stopped early, IPOPT leaves trims 10-100 times
+        # the power of the true one (measured: 42 W against 0.06 W bow into 0.1 m/s)
         self._solver = ca.nlpsol("holding_trim", "ipopt", nlp, {
-            "ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": 0, "ipopt.tol": 1e-6,
-            "ipopt.max_iter": 100})
-        self._eval = ca.Function("holding_eval", [u, q], [power, tau])
+            "ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": 0, "ipopt.tol": 1e-8,
+            "ipopt.acceptable_iter": 0, "ipopt.max_iter": MAX_ITER})
+        self._eval = ca.Function("holding_eval", [v, q], [power, tau])
+        self._scale = scale
         inf = np.full(6, np.inf)
-        self._lbx, self._ubx = np.r_[lo, -inf], np.r_[hi, inf]
+        self._lbx, self._ubx = np.r_[lo / scale, -inf], np.r_[hi / scale, inf]
         self._lbg = np.zeros(6 + pm.n_cp)
-        self._ubg = np.r_[np.zeros(6), np.square(wmax)]
+        self._ubg = np.r_[np.zeros(6), np.square(np.array(wmax) / scale[[a for a, _ in pm.cp_slots]])]
         self.start = np.zeros(nu + 6)
         for a, _ in pm.cp_slots:
-            self.start[a] = 0.4 * wmax[0] if wmax else 0.0   # spinning: at rest a CP has no thrust gradient
+            self.start[a] = 0.4    # spinning (of the range): at rest a CP has no thrust gradient
         self.solve_s: list[float] = []
 
     def trim(self, beta: float, speed: float, guess: np.ndarray | None = None) -> dict:
@@ -159,8 +166,7 @@ class HoldingPower:
         z0 = self.start if guess is None else guess
         r = self._solver(x0=z0, p=[-beta, speed], lbx=self._lbx, ubx=self._ubx, lbg=self._lbg, ubg=self._ubg)
         z = np.array(r["x"]).ravel()
-        u = z[:self.pm.nu]
-        power, tau = (np.array(v).ravel() for v in self._eval(u, [-beta, speed]))
+        power, tau = (np.array(a).ravel() for a in self._eval(z[:self.pm.nu], [-beta, speed]))
         self.solve_s.append(time.perf_counter() - t0)
         p, unb = float(power[0]), float(np.linalg.norm(tau))
         return {"power_W": p, "unbalanced_N": unb, "cost_W": p + self.s.unbalanced_w_per_n2 * unb ** 2, "z": z}
@@ -169,16 +175,21 @@ class HoldingPower:
 class PowerTable:
     """The holding cost at relative headings ``beta_i`` (rad) for a load speed, built one trim at a time.
 
-    Order: 0, +step, ..., +180 deg, then -step, ..., down to the last before 180, each warm
-    started from its neighbour (continuation round the circle)."""
+    The trims start cold at 0 and 180 deg (bow and stern into the load) and go out from both
+    by continuation (each warm started from its solved neighbour), meeting at the beam, which
+    is trimmed from both sides and keeps the cheaper: the trim is not convex (the CP phases),
+    and a continuation across the beam from one side can end in a worse local minimum."""
 
     def __init__(self, model: HoldingPower, speed: float):
         self.model, self.speed = model, speed
-        n = int(round(2.0 * math.pi / model.s.step_rad))
+        half = max(1, int(round(math.pi / model.s.step_rad)))
+        n = 2 * half
         self.betas = np.arange(n) * 2.0 * math.pi / n          # 0 .. 2 pi (exclusive)
-        half = n // 2
-        self._order = list(range(0, half + 1)) + list(range(n - 1, half, -1))
-        self.cost = np.full(n, np.nan)
+        self._order = [(0, None), (half, None)]
+        for k in range(1, (half + 1) // 2 + 1):
+            self._order += [(k, k - 1), ((n - k) % n, (n - k + 1) % n),
+                            (half - k, half - k + 1), ((half + k) % n, (half + k - 1) % n)]
+        self.cost = np.full(n, np.inf)
         self.power = np.full(n, np.nan)
         self.unbalanced = np.full(n, np.nan)
         self._z = {}
@@ -188,20 +199,23 @@ class PowerTable:
         return not self._order
 
     def advance(self) -> None:
-        """One trim of the next relative heading."""
-        i = self._order.pop(0)
-        n = len(self.betas)
-        nb = (i - 1) % n if i <= n // 2 else (i + 1) % n          # the neighbour solved before it
-        r = self.model.trim(float(self.betas[i]), self.speed, self._z.get(nb))
-        self._z[i] = r["z"]
-        self.cost[i], self.power[i], self.unbalanced[i] = r["cost_W"], r["power_W"], r["unbalanced_N"]
+        """One trim of the next relative heading (the cheaper one kept where it is trimmed twice)."""
+        i, nb = self._order.pop(0)
+        r = self.model.trim(float(self.betas[i]), self.speed, None if nb is None else self._z.get(nb))
+        if r["cost_W"] < self.cost[i]:
+            self._z[i] = r["z"]
+            self.cost[i], self.power[i], self.unbalanced[i] = r["cost_W"], r["power_W"], r["unbalanced_N"]
 
     def at(self, beta: float, which: str = "cost") -> float:
-        """The table's ``which`` (cost, power or unbalanced) at ``beta``: periodic linear interpolation."""
+        """The table's ``which`` (cost, power or unbalanced) at ``beta``: the power and the
+        unbalanced load interpolated (periodic, linear), the cost made from them (the cost is
+        quadratic in the load, so interpolating it would overstate it between grid points)."""
+        if which == "cost":
+            unb = self.at(beta, "unbalanced")
+            return self.at(beta, "power") + self.model.s.unbalanced_w_per_n2 * unb * unb
         values = getattr(self, which)
-        b = beta % (2.0 * math.pi)
         n = len(self.betas)
-        f = b / (2.0 * math.pi / n)
+        f = (beta % (2.0 * math.pi)) / (2.0 * math.pi / n)
         i = int(math.floor(f)) % n
         a = f - math.floor(f)
         return float((1.0 - a) * values[i] + a * values[(i + 1) % n])
@@ -225,6 +239,7 @@ class WeatherVaneReference:
         self._building: PowerTable | None = None  # the next one, one trim per sample
         self.tables_built = 0
         self.goal = None
+        self._seen_s = 0.0         # how long a load has been seen (s)
 
     def observe(self, current_hat: np.ndarray) -> float:
         """Update the heading reference from the estimated current; returns it (rad)."""
@@ -235,13 +250,17 @@ class WeatherVaneReference:
             a = min(1.0, self.dt / self.s.time_constant_s)
             self._target = d if self._target is None else (1.0 - a) * self._target + a * d
             self._speed = speed if self._speed is None else (1.0 - a) * self._speed + a * speed
+            self._seen_s += self.dt
         if self._target is None or np.hypot(*self._target) <= 1e-9:
             return self.psi
         load_from = math.atan2(self._target[1], self._target[0])
         if self.power is None:
             goal = in_sector(load_from, self.s.sector_rad)
         else:
-            self._advance_table()
+            # the first table waits one filter time constant: built on the estimator's transient
+            # (the filtered speed still rising) it was measured to send the vehicle round the wrong way
+            if self._seen_s >= self.s.time_constant_s:
+                self._advance_table()
             goal = self.psi if self.table is None else self._cheapest(load_from)
         self.goal = goal
         self.psi = turn_toward(self.psi, goal, self.s.max_rate_rad_s * self.dt, self.s.sector_rad)
@@ -298,7 +317,10 @@ class WeatherVaneReference:
             "load_from_deg": math.degrees(load_from), "load_speed_m_s": self.table.speed,
             "chosen": est(self.psi), "held": est(self.held_psi),
             "tables_built": self.tables_built, "trims": int(len(st)),
-            "trim_median_ms": float(np.median(st)), "trim_max_ms": float(np.max(st))}
+            "trim_median_ms": float(np.median(st)), "trim_max_ms": float(np.max(st)),
+            # the last table: relative heading (deg off the load), cost (W), power (W), unbalanced (N)
+            "table": [[round(math.degrees(b), 3), float(c), float(p), float(u)] for b, c, p, u in
+                      zip(self.table.betas, self.table.cost, self.table.power, self.table.unbalanced)]}
         return out
 
     def states(self, times) -> np.ndarray:
