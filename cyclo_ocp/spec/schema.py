@@ -626,8 +626,9 @@ class MPCSection(_Strict):
         description="point to hold (NED, m); default: initial.position_m")
     hold_heading_deg: float = Field(0.0, description="heading to hold")
     heading: Literal["hold", "free"] = Field("hold", description="hold: hold hold_heading_deg; free: "
-        "weather-optimal heading, turned to face the estimated mean load (the EKF's apparent current), "
-        "starting from hold_heading_deg (docs/mpc.md, weather-optimal station keeping)")
+        "weather-optimal heading, turned to the least estimated holding power in the estimated mean load "
+        "(the EKF's apparent current), the least turn among equals, starting from hold_heading_deg "
+        "(docs/mpc.md, weather-optimal station keeping)")
     heading_sector_deg: tuple[float, float] | None = Field(None, description="heading: free, the allowed "
         "sector [min, max] (NED deg, clockwise from min to max); null: any heading")
     track_solution: str | None = Field(None, description="solution.json of a verified solve to track instead "
