@@ -101,3 +101,25 @@ def test_a_turn_inside_a_sector_goes_along_it_not_the_short_way_out():
     assert math.degrees(psi) % 360 == pytest.approx(260.0)
     # no sector: the shorter way (through north)
     assert math.degrees(turn_toward(10 * DEG, 260 * DEG, 10 * DEG, None)) == pytest.approx(0.0)
+
+
+def test_only_minima_compete_a_cheap_flank_is_not_taken_for_a_shorter_turn():
+    """The measured 0.2 m/s case (load from 130): 15 deg off the stern costs the trim 5.4 W
+    against 0.4 W, inside the 20 % + 5 W tolerance, and was taken for its shorter turn."""
+    from types import SimpleNamespace
+
+    tab = PowerTable.__new__(PowerTable)
+    tab.model, tab.speed = SimpleNamespace(s=WeatherSettings()), SPEED
+    tab.betas = np.arange(24) * 15 * DEG
+    tab.power = np.full(24, 50.0)
+    tab.power[[0, 12]] = 0.4, 0.5                 # bow and stern into the load
+    tab.power[[1, 23, 11, 13]] = 5.0              # their flanks
+    tab.unbalanced = np.zeros(24)
+    hold = np.zeros(12)
+    ref = WeatherVaneReference(HoldPoint(hold), WeatherSettings(), 0.25, tab.model)
+    ref.table = tab
+    ref._seen_s = 1e9
+    load = _current_from(130.0)
+    for _ in range(60):
+        ref.observe(load)
+    assert math.degrees(ref.goal) == pytest.approx(130.0 - 180.0)

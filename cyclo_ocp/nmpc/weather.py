@@ -42,8 +42,8 @@ class WeatherSettings:
     min_load_m_s: float = 0.05             # below this apparent current the heading is kept
     step_rad: float = math.radians(15.0)   # spacing of the relative headings of the power table
     unbalanced_w_per_n2: float = 100.0     # cost of a load the trim cannot balance (W per N^2, N m^2)
-    equal_rel: float = 0.2                 # headings within equal_rel * least + equal_abs_w of the
-    equal_abs_w: float = 5.0               # least cost count as equally good: the least turn wins
+    equal_rel: float = 0.2                 # minima within equal_rel * least + equal_abs_w of the least
+    equal_abs_w: float = 5.0               # cost count as equally good: the least turn wins
     rebuild_rel: float = 0.25              # rebuild the table when the load speed moves this much
 
 
@@ -294,11 +294,26 @@ class WeatherVaneReference:
         return self.table.at(load_from - psi, which)
 
     def _cheapest(self, load_from: float) -> float:
-        """The least-cost allowed heading; among near-equal ones the one needing the least turn."""
+        """The least-cost allowed heading; among near-equal minima the one needing the least turn.
+
+        Only local minima of the cost along the allowed headings compete (bow and stern into the
+        load for this vehicle, or a sector's end): a grid point on the flank of a minimum can be
+        within the tolerance at a low load speed (15 deg off the stern at 0.2 m/s: 5.4 W against
+        0.4 W), and taken for the shorter turn it was measured to sit the vehicle in a roll cycle."""
         heads = self.candidates(load_from)
+        lo = self.s.sector_rad[0] if self.s.sector_rad is not None else 0.0
+        heads = sorted(heads, key=lambda h: (h - lo) % (2.0 * math.pi))
         cost = np.array([self.cost_at(h, load_from) for h in heads])
+        n = len(heads)
+        ring = self.s.sector_rad is None
+        minima = []
+        for i in range(n):
+            left = cost[i - 1] if (i > 0 or ring) else np.inf
+            right = cost[(i + 1) % n] if (i < n - 1 or ring) else np.inf
+            if cost[i] <= left and cost[i] <= right:
+                minima.append(i)
         least = float(np.min(cost))
-        near = [h for h, c in zip(heads, cost) if c <= least * (1.0 + self.s.equal_rel) + self.s.equal_abs_w]
+        near = [heads[i] for i in minima if cost[i] <= least * (1.0 + self.s.equal_rel) + self.s.equal_abs_w]
         return min(near, key=lambda h: turn_length(self.psi, h, self.s.sector_rad))
 
     def summary(self) -> dict:
