@@ -45,6 +45,7 @@ class WeatherSettings:
     equal_rel: float = 0.2                 # minima within equal_rel * least + equal_abs_w of the least
     equal_abs_w: float = 5.0               # cost count as equally good: the least turn wins
     rebuild_rel: float = 0.25              # rebuild the table when the load speed moves this much
+    first_table_s: float = 2.0             # the first table waits until a load has been seen this long
 
 
 def wrap(angle: float) -> float:
@@ -257,9 +258,9 @@ class WeatherVaneReference:
         if self.power is None:
             goal = in_sector(load_from, self.s.sector_rad)
         else:
-            # the first table waits one filter time constant: built on the estimator's transient
-            # (the filtered speed still rising) it was measured to send the vehicle round the wrong way
-            if self._seen_s >= self.s.time_constant_s:
+            # the first table waits for the EKF's current to leave its zero start (about 2 s,
+            # measured); the filtered speed is still rising then, and the table is rebuilt later
+            if self._seen_s >= self.s.first_table_s:
                 self._advance_table()
             goal = self.psi if self.table is None else self._cheapest(load_from)
         self.goal = goal
