@@ -262,10 +262,18 @@ class WeatherVaneReference:
             # measured); the filtered speed is still rising then, and the table is rebuilt later
             if self._seen_s >= self.s.first_table_s:
                 self._advance_table()
-            goal = self.psi if self.table is None else self._cheapest(load_from)
+            goal = self._provisional(load_from) if self.table is None else self._cheapest(load_from)
         self.goal = goal
         self.psi = turn_toward(self.psi, goal, self.s.max_rate_rad_s * self.dt, self.s.sector_rad)
         return self.psi
+
+    def _provisional(self, load_from: float) -> float:
+        """Until the first table (8.5 s): the nearer of bow and stern into the load (in the sector).
+
+        Held meanwhile, a beam load of 0.6 m/s in Hs 1.5 m rolled the vehicle 18 deg RMS
+        (measured); these two Fossen-Strand equilibria are the minima of every table measured."""
+        ends = [in_sector(load_from, self.s.sector_rad), in_sector(load_from + math.pi, self.s.sector_rad)]
+        return min(ends, key=lambda h: turn_length(self.psi, h, self.s.sector_rad))
 
     def _advance_table(self) -> None:
         """One trim of the table being built; a new table when the load speed has moved."""
