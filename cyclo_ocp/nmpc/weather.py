@@ -45,7 +45,8 @@ class WeatherSettings:
     equal_rel: float = 0.2                 # minima within equal_rel * least + equal_abs_w of the least
     equal_abs_w: float = 5.0               # cost count as equally good: the least turn wins
     rebuild_rel: float = 0.25              # rebuild the table when the load speed moves this much
-    first_table_s: float = 2.0             # the first table waits until a load has been seen this long
+    startup_s: float = 2.0                 # the estimated current's first seconds are not filtered
+    first_table_trims: int = 3             # trims per sample for the first table (later: one)
 
 
 def wrap(angle: float) -> float:
@@ -247,33 +248,25 @@ class WeatherVaneReference:
         c = np.asarray(current_hat, float)[0:2]
         speed = float(np.hypot(*c))
         if speed >= self.s.min_load_m_s:
+            self._seen_s += self.dt
+        # the EKF's current starts from zero and swings on the way (measured: from -82 to -177 deg in
+        # 2 s, a 0.2 m/s current from 180): filtered in, that start turned the vehicle the wrong way
+        if speed >= self.s.min_load_m_s and self._seen_s > self.s.startup_s:
             d = -c / speed                    # the direction the load comes from
             a = min(1.0, self.dt / self.s.time_constant_s)
             self._target = d if self._target is None else (1.0 - a) * self._target + a * d
             self._speed = speed if self._speed is None else (1.0 - a) * self._speed + a * speed
-            self._seen_s += self.dt
         if self._target is None or np.hypot(*self._target) <= 1e-9:
             return self.psi
         load_from = math.atan2(self._target[1], self._target[0])
         if self.power is None:
             goal = in_sector(load_from, self.s.sector_rad)
         else:
-            # the first table waits for the EKF's current to leave its zero start (about 2 s,
-            # measured); the filtered speed is still rising then, and the table is rebuilt later
-            if self._seen_s >= self.s.first_table_s:
-                self._advance_table()
-            goal = self._provisional(load_from) if self.table is None else self._cheapest(load_from)
+            self._advance_table()
+            goal = self.psi if self.table is None else self._cheapest(load_from)
         self.goal = goal
         self.psi = turn_toward(self.psi, goal, self.s.max_rate_rad_s * self.dt, self.s.sector_rad)
         return self.psi
-
-    def _provisional(self, load_from: float) -> float:
-        """Until the first table (8.5 s): the nearer of bow and stern into the load (in the sector).
-
-        Held meanwhile, a beam load of 0.6 m/s in Hs 1.5 m rolled the vehicle 18 deg RMS
-        (measured); these two Fossen-Strand equilibria are the minima of every table measured."""
-        ends = [in_sector(load_from, self.s.sector_rad), in_sector(load_from + math.pi, self.s.sector_rad)]
-        return min(ends, key=lambda h: turn_length(self.psi, h, self.s.sector_rad))
 
     def _advance_table(self) -> None:
         """One trim of the table being built; a new table when the load speed has moved."""
@@ -282,7 +275,9 @@ class WeatherVaneReference:
             if ref_speed is None or abs(self._speed - ref_speed) > self.s.rebuild_rel * ref_speed:
                 self._building = PowerTable(self.power, self._speed)
         if self._building is not None:
-            self._building.advance()
+            for _ in range(self.s.first_table_trims if self.table is None else 1):
+                if not self._building.complete:
+                    self._building.advance()
             if self._building.complete:
                 self.table, self._building = self._building, None
                 self.tables_built += 1
