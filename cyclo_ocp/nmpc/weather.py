@@ -238,7 +238,7 @@ class WeatherVaneReference:
         self._speed = None         # filtered load speed (m/s)
         self.power = power
         self.table: PowerTable | None = None      # the table in use
-        self._building: PowerTable | None = None  # the next one, one trim per sample
+        self._building: PowerTable | None = None  # the next one, built a trim or three per sample
         self.tables_built = 0
         self.goal = None
         self._seen_s = 0.0         # how long a load has been seen (s)
@@ -269,7 +269,8 @@ class WeatherVaneReference:
         return self.psi
 
     def _advance_table(self) -> None:
-        """One trim of the table being built; a new table when the load speed has moved."""
+        """One trim of the table being built (the first table: ``first_table_trims``); a new table
+        when the filtered load speed has moved by ``rebuild_rel``."""
         if self._building is None:
             ref_speed = None if self.table is None else self.table.speed
             if ref_speed is None or abs(self._speed - ref_speed) > self.s.rebuild_rel * ref_speed:
