@@ -5,8 +5,8 @@ description: >
   counted after 30 s of settling. Issue 18's failing case: with the heading held at 000 the
   current's side component is out of the CPs' reach at rest (they push in the body x-z plane
   only) and the loop fell into a +-10 deg roll limit cycle. Here `heading: free`: the
-  weather-optimal heading (Fossen and Strand 2001) turns the bow into the estimated mean load,
-  starting from 000 (docs/mpc_weather.md). `--set mpc.heading=hold` flies the held case.
+  weather-optimal heading (after Fossen and Strand 2001) goes to the heading of least
+  estimated holding power along the estimated mean load, starting from 000 (docs/mpc.md). `--set mpc.heading=hold` flies the held case.
 vehicle: {name: explorer_cp}
 environment:
   current_m_s: [-0.34641016, -0.2, 0.0]   # 0.4 m/s from 030: flowing to 210
