@@ -8,6 +8,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from ad_check import assert_derivatives_match_ad
 from cyclo_ocp.ocp import (OCP, Constraint, DirectCollocation, Objective, SignatureError, TrajectoryGuess,
                            simulate_solution)
 from cyclo_ocp.ocp.refine import resimulation_errors
@@ -209,14 +210,7 @@ def test_structured_derivatives_with_time_free_parameters_and_boundaries():
         w[a.slices["tf"]] = 0.7
         P = np.array([0.7, 2.0])
         lf, lg = 0.9, rng.normal(size=a.ng)
-        sb = b._solver(False)
-        ga, Ja = a._deriv_opts["jac_g"](w, P)
-        gb, Jb = sb.get_function("nlp_jac_g")(w, P)
-        assert np.allclose(np.array(ga), np.array(gb), atol=1e-12)
-        assert np.allclose(Ja.full(), Jb.full(), atol=1e-10)
-        Ha = a._deriv_opts["hess_lag"](w, P, lf, lg).full()
-        Hb = sb.get_function("nlp_hess_l")(w, P, lf, lg).full()
-        assert np.allclose(Ha, Hb, atol=1e-9)
+        assert_derivatives_match_ad(a, b, w, P, lf, lg)
         assert np.isclose(float(a._J(w, P)), float(b._J(w, P)))
 
 

@@ -7,19 +7,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from cyclo_ocp.ocp import OCP, DirectCollocation, Objective, ellipse_keep_out
-
-
-def _rich_problem() -> OCP:
-    """Free tf, a Lagrange term, a Mayer term, a parameter, a path constraint, rate penalties."""
-    x, u, p = ca.SX.sym("x", 3), ca.SX.sym("u", 2), ca.SX.sym("p", 1)
-    f = ca.Function("f", [x, u, p], [ca.vertcat(x[1] * ca.cos(x[2]), p[0] * u[0] - x[1] ** 2, u[1] * x[1])])
-    ocp = OCP(f, 3, 2, params=[1.3],
-              objective=Objective(time_weight=0.5, lagrange=lambda x, u: u[0] ** 2 + ca.sin(x[2]) * u[1] ** 2,
-                                  mayer=lambda tf, xf: xf[0] ** 2 * tf, control_rate_weights=[0.1, 0.2]),
-              u_lb=-1, u_ub=1, tf=(0.5, 5.0))
-    ocp.fix_initial_state([0.0, 0.1, 0.2]).add_terminal_state([0, 1], [1.0, 0.0])
-    return ocp.add_path(ellipse_keep_out(3, 2, 0, 2, (0.5, 0.0), (0.1, 0.2)))
+from ad_check import assert_derivatives_match_ad, rich_problem
+from cyclo_ocp.ocp import OCP, DirectCollocation, Objective
 
 
 def _min_time_double_integrator() -> OCP:
@@ -35,7 +24,7 @@ def test_stage_layout_structured_derivatives_match_casadi_ad(controls):
     """One tf copy per mesh point: the assembled Jacobian and Hessian (each point's cross
     term on its own interval's copy only) equal CasADi's AD of the whole NLP, and the
     Hessian couples a copy with its own interval's variables only (banded)."""
-    ocp = _rich_problem()
+    ocp = rich_problem()
     mk = lambda d: DirectCollocation(intervals=5, controls=controls, derivatives=d,  # noqa: E731
                                      tf_layout="stage", jit=False).transcribe(ocp)
     a, b = mk("structured"), mk("casadi")
@@ -46,14 +35,7 @@ def test_stage_layout_structured_derivatives_match_casadi_ad(controls):
     w[a.slices["tf"]] = 0.7 + 0.05 * rng.normal(size=a.N + 1)  # copies apart: each interval's own one counts
     P = np.array([1.3, 2.0])
     lf, lg = 0.9, rng.normal(size=a.ng)
-    sb = b._solver(False)
-    ga, Ja = a._deriv_opts["jac_g"](w, P)
-    gb, Jb = sb.get_function("nlp_jac_g")(w, P)
-    assert np.allclose(np.array(ga), np.array(gb), atol=1e-12)
-    assert np.allclose(Ja.full(), Jb.full(), atol=1e-10)
-    Ha = a._deriv_opts["hess_lag"](w, P, lf, lg)
-    Hb = sb.get_function("nlp_hess_l")(w, P, lf, lg)
-    assert np.allclose(Ha.full(), Hb.full(), atol=1e-9)
+    Ha = assert_derivatives_match_ad(a, b, w, P, lf, lg)
     # the first copy meets interval 0's variables, never the last interval's collocation states
     r0 = a.slices["tf"].start
     m, nx = a.sch.n_colloc, a.nx

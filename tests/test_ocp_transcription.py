@@ -8,6 +8,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from ad_check import assert_derivatives_match_ad, rich_problem
 from cyclo_ocp.ocp import (OCP, DirectCollocation, Objective, Scaling, Solution, TrajectoryGuess,
                            corridor_constraint, ellipse_keep_out, make_scheme, with_actuator_states)
 from cyclo_ocp.ocp.collocation import legendre_gauss_points, legendre_gauss_radau_points
@@ -332,14 +333,7 @@ def test_structured_derivatives_match_casadi_ad(scheme, controls):
     """The assembled Jacobian and Lagrangian Hessian equal CasADi's AD of the whole NLP,
     with a Lagrange term, path constraints at collocation and mesh points, a Mayer term,
     parameters and rate penalties."""
-    x, u, p = ca.SX.sym("x", 3), ca.SX.sym("u", 2), ca.SX.sym("p", 1)
-    f = ca.Function("f", [x, u, p], [ca.vertcat(x[1] * ca.cos(x[2]), p[0] * u[0] - x[1] ** 2, u[1] * x[1])])
-    ocp = OCP(f, 3, 2, params=[1.3],
-              objective=Objective(time_weight=0.5, lagrange=lambda x, u: u[0] ** 2 + ca.sin(x[2]) * u[1] ** 2,
-                                  mayer=lambda tf, xf: xf[0] ** 2 * tf, control_rate_weights=[0.1, 0.2]),
-              u_lb=-1, u_ub=1, tf=(0.5, 5.0))
-    ocp.fix_initial_state([0.0, 0.1, 0.2]).add_terminal_state([0, 1], [1.0, 0.0])
-    ocp.add_path(ellipse_keep_out(3, 2, 0, 2, (0.5, 0.0), (0.1, 0.2)))
+    ocp = rich_problem()
     mk = lambda d: DirectCollocation(intervals=5, scheme=scheme, controls=controls, derivatives=d).transcribe(ocp)  # noqa: E731
     a, b = mk("structured"), mk("casadi")
     assert (a.nw, a.ng) == (b.nw, b.ng)
@@ -348,14 +342,7 @@ def test_structured_derivatives_match_casadi_ad(scheme, controls):
     w[a.slices["tf"]] = 0.7
     P = np.array([1.3, 2.0])
     lf, lg = 0.9, rng.normal(size=a.ng)
-    sb = b._solver(False)
-    ga, Ja = a._deriv_opts["jac_g"](w, P)
-    gb, Jb = sb.get_function("nlp_jac_g")(w, P)
-    assert np.allclose(np.array(ga), np.array(gb), atol=1e-12)
-    assert np.allclose(Ja.full(), Jb.full(), atol=1e-10)
-    Ha = a._deriv_opts["hess_lag"](w, P, lf, lg).full()
-    Hb = sb.get_function("nlp_hess_l")(w, P, lf, lg).full()
-    assert np.allclose(Ha, Hb, atol=1e-9)
+    assert_derivatives_match_ad(a, b, w, P, lf, lg)
     assert np.isclose(float(a._J(w, P)), float(b._J(w, P)))
 
 

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..names import NX
 from .controller import StepInfo
+from .estimator import AugmentedState
 
 _D = ctypes.POINTER(ctypes.c_double)
 
@@ -133,7 +134,7 @@ class CNMPC:
         self.c.lib.cmpc_set_cp_fault(self.c.ctx, int(index))
 
 
-class CEKF:
+class CEKF(AugmentedState):
     """The current EKF's interface on the C library."""
 
     def __init__(self, ekf, lib: CLibrary):
@@ -144,14 +145,6 @@ class CEKF:
 
     def reset(self, x0, current_guess=(0.0, 0.0, 0.0)):
         self.c.lib.cmpc_ekf_reset(self.c.ctx, _ptr(_dense(x0)), _ptr(_dense(current_guess)))
-
-    @property
-    def x(self) -> np.ndarray:
-        return self.z[:NX].copy()
-
-    @property
-    def current(self) -> np.ndarray:
-        return self.z[NX:].copy()
 
     def predict(self, u, v_wave=np.zeros(3), a_wave=np.zeros(3), health=None):
         p = self.m.stage_parameters(self.current + v_wave, a_wave, health)

@@ -290,7 +290,7 @@ class NMPC:
             self.U[stopped, ib] = 0.0
         self.u_prev = u0.copy()
         self._prep = None
-        if getattr(self, "dqp", None) is not None:
+        if self.dqp is not None:
             self.dqp.reset()
 
     # ------------------------------------------------------------------ residual pieces

@@ -34,7 +34,20 @@ class EKFSettings:
     enabled: bool = True                     # False: the current estimate stays at its prior (zero)
 
 
-class CurrentEKF:
+class AugmentedState:
+    """The estimate ``z`` = (the 12 vehicle states, the NED current (m/s)) split into its parts;
+    shared by the Python filter and the C library's."""
+
+    @property
+    def x(self) -> np.ndarray:
+        return self.z[:NX].copy()
+
+    @property
+    def current(self) -> np.ndarray:
+        return self.z[NX:].copy()
+
+
+class CurrentEKF(AugmentedState):
     """EKF on [x; current] with the controller's model."""
 
     def __init__(self, model: PredictionModel, settings: EKFSettings, meas_sigmas: np.ndarray):
@@ -57,14 +70,6 @@ class CurrentEKF:
         self.z = np.concatenate([np.asarray(x0, float), np.asarray(current_guess, float)])
         p0 = np.concatenate([np.full(NX, 1e-2), np.full(3, self.s.initial_current_m_s**2)])
         self.P = np.diag(p0)
-
-    @property
-    def x(self) -> np.ndarray:
-        return self.z[:NX].copy()
-
-    @property
-    def current(self) -> np.ndarray:
-        return self.z[NX:].copy()
 
     def predict(self, u: np.ndarray, v_wave=np.zeros(3), a_wave=np.zeros(3), health=None):
         """Propagate with the applied control over one sample (wave kinematics if previewed)."""

@@ -58,11 +58,9 @@ def in_sector(angle: float, sector: tuple | None) -> float:
     """``angle`` moved to the nearer end of ``sector`` (min -> max clockwise) when outside it (rad)."""
     if sector is None:
         return wrap(angle)
-    lo, hi = sector
-    width = (hi - lo) % (2.0 * math.pi)
-    off = (angle - lo) % (2.0 * math.pi)
-    if off <= width:
+    if inside(angle, sector):
         return wrap(angle)
+    lo, hi = sector
     # outside: to whichever bound is closer in angle
     return wrap(lo) if abs(wrap(angle - lo)) <= abs(wrap(angle - hi)) else wrap(hi)
 
@@ -75,16 +73,18 @@ def inside(angle: float, sector: tuple | None) -> bool:
     return (angle - lo) % (2.0 * math.pi) <= (hi - lo) % (2.0 * math.pi) + 1e-12
 
 
-def turn_toward(psi: float, goal: float, max_step: float, sector: tuple | None) -> float:
-    """``psi`` moved toward ``goal`` by at most ``max_step`` (rad), the way that stays in ``sector``.
-
-    Inside a sector the turn goes along the sector's arc (never the shorter way out through
-    the forbidden side); outside it, or with no sector, the shorter way round."""
-    delta = wrap(goal - psi)
+def _turn(psi: float, goal: float, sector: tuple | None) -> float:
+    """The signed turn (rad) from ``psi`` to ``goal``: along the sector's arc when both lie in
+    ``sector`` (never the shorter way out through the forbidden side), else the shorter way."""
     if sector is not None and inside(psi, sector) and inside(goal, sector):
         lo = sector[0]
-        delta = ((goal - lo) % (2.0 * math.pi)) - ((psi - lo) % (2.0 * math.pi))
-    return wrap(psi + float(np.clip(delta, -max_step, max_step)))
+        return ((goal - lo) % (2.0 * math.pi)) - ((psi - lo) % (2.0 * math.pi))
+    return wrap(goal - psi)
+
+
+def turn_toward(psi: float, goal: float, max_step: float, sector: tuple | None) -> float:
+    """``psi`` moved toward ``goal`` by at most ``max_step`` (rad), the way :func:`_turn` goes."""
+    return wrap(psi + float(np.clip(_turn(psi, goal, sector), -max_step, max_step)))
 
 
 def load_heading(current_ned: np.ndarray) -> float:
@@ -94,10 +94,7 @@ def load_heading(current_ned: np.ndarray) -> float:
 
 def turn_length(psi: float, goal: float, sector: tuple | None) -> float:
     """The angle (rad) :func:`turn_toward` turns through from ``psi`` to ``goal``."""
-    if sector is not None and inside(psi, sector) and inside(goal, sector):
-        lo = sector[0]
-        return abs(((goal - lo) % (2.0 * math.pi)) - ((psi - lo) % (2.0 * math.pi)))
-    return abs(wrap(goal - psi))
+    return abs(_turn(psi, goal, sector))
 
 
 class HoldingPower:
