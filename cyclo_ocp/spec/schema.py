@@ -692,8 +692,15 @@ class MPCSection(_Strict):
     @field_validator("heading_sector_deg")
     @classmethod
     def _sector(cls, v):
-        if v is not None and not all(math.isfinite(a) for a in v):
-            raise ValueError("the sector's bounds must be finite (deg)")
+        if v is None:
+            return v
+        if not all(math.isfinite(a) and -360.0 <= a <= 360.0 for a in v):
+            raise ValueError("the sector's bounds must be finite and within -360..360 deg")
+        # clockwise from min to max, read modulo 360 (so [350, 10] crosses north): equal bounds
+        # modulo 360 would leave a single heading, which [0, 360] meant as "any" must not become
+        if math.isclose((v[1] - v[0]) % 360.0, 0.0, abs_tol=1e-9) or math.isclose((v[1] - v[0]) % 360.0, 360.0):
+            raise ValueError(f"[{v[0]:g}, {v[1]:g}] leaves a single heading (bounds equal modulo 360 deg); "
+                             "null allows any heading")
         return v
 
 
