@@ -201,3 +201,36 @@ def test_install_is_all_or_nothing(tmp_path):
                           str(lib.with_name("g.so"))], capture_output=True, text=True, timeout=30)
     assert run.returncode == 0, run.stderr
     assert jit_files.read_verified(lib.with_name("g.so"))[1] is None
+
+
+def test_libraries_outside_jit_many_are_verified_rebuilt_and_kept_for_the_run(cache, tmp_path):
+    """load_cached_library (the NMPC's DAQP and C step): a miss builds and stores with a
+    checksum, a hit loads the verified bytes without building, a damaged file is rebuilt with
+    one warning naming it, and an unwritable cache still gives the run its library."""
+    builds = []
+
+    def build(scratch: Path) -> Path:
+        builds.append(scratch)
+        out = scratch / "libx.so"
+        out.write_bytes(b"\x7fELF library bytes " * 50)
+        return out
+
+    lib = cache / "libx_abc.so"
+    read = lambda p: p.read_bytes()  # noqa: E731 - the loader: what would be mapped
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        first, cached1 = jitmod.load_cached_library(lib, build, read)
+        second, cached2 = jitmod.load_cached_library(lib, build, read)
+        assert not caught
+        _damage(lib, "truncate_half")
+        third, cached3 = jitmod.load_cached_library(lib, build, read)
+    assert (cached1, cached2, cached3) == (False, True, False) and len(builds) == 2
+    assert first == second == third and jit_files.read_verified(lib)[0] == first
+    assert len(caught) == 1 and str(lib) in str(caught[0].message) and "rebuilding" in str(caught[0].message)
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        fourth, _ = jitmod.load_cached_library(blocker / "jit" / "libx.so", build, read)
+    assert fourth == first and len(caught) == 1 and "not writable" in str(caught[0].message)
+    assert jitmod.load_cached_library(cache / "liby.so", lambda scratch: None, read) == (None, False)

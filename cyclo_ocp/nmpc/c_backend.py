@@ -32,10 +32,9 @@ def _dense(a) -> np.ndarray:
 
 
 class CLibrary:
-    """``libcmpc.so`` loaded, its functions typed, one context initialised."""
+    """``libcmpc.so`` (a loaded ``ctypes.CDLL``) with its functions typed, one context initialised."""
 
-    def __init__(self, path):
-        lib = ctypes.CDLL(str(path))
+    def __init__(self, lib: ctypes.CDLL):
         lib.cmpc_init.restype = ctypes.c_void_p
         lib.cmpc_free.argtypes = [ctypes.c_void_p]
         for name in ("cmpc_plan_X", "cmpc_plan_U", "cmpc_u_prev", "cmpc_bounds", "cmpc_ekf_z", "cmpc_ekf_P"):
@@ -57,7 +56,7 @@ class CLibrary:
         self.lib = lib
         self.ctx = lib.cmpc_init()
         if not self.ctx:
-            raise RuntimeError(f"cmpc_init failed (out of memory) in {path}")
+            raise RuntimeError(f"cmpc_init failed (out of memory) in {lib._name}")
 
     def view(self, name: str, n: int) -> np.ndarray:
         return np.ctypeslib.as_array(getattr(self.lib, name)(self.ctx), shape=(n,))
@@ -158,6 +157,6 @@ def c_parts(nmpc, ekf, flags=None):
     """``(CNMPC, CEKF, build info)`` on the cached compiled library of ``nmpc`` and ``ekf``."""
     from .export import EXPORT_FLAGS, cached_library
 
-    lib_path, info = cached_library(nmpc, ekf, EXPORT_FLAGS if flags is None else tuple(flags))
-    lib = CLibrary(lib_path)
+    handle, info = cached_library(nmpc, ekf, EXPORT_FLAGS if flags is None else tuple(flags))
+    lib = CLibrary(handle)
     return CNMPC(nmpc, lib), CEKF(ekf, lib), info

@@ -18,10 +18,7 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
-import os
-import shutil
 import subprocess
-import tempfile
 from importlib import resources
 from pathlib import Path
 
@@ -45,56 +42,49 @@ def _include_dirs() -> list[Path]:
     return [data, data / "daqp" / "include"]
 
 
-def library_path(flags=QP_FLAGS) -> Path | None:
-    """The compiled ``libcmpc_qp.so`` in the JIT cache (built on first use), or ``None``
-    without a compiler or when the build fails."""
-    from ..ocp.jit import JIT_CACHE, compiler
+def _library(flags=QP_FLAGS) -> Path:
+    """Where the build of ``flags`` is cached: a hash of the flags and every source and header."""
+    from ..ocp.jit import JIT_CACHE
 
-    cc = compiler()
-    if cc is None:
-        return None
     h = hashlib.sha1(" ".join(flags).encode())
     for p in _sources() + [q for d in _include_dirs() for q in sorted(d.glob("*.h"))]:
         h.update(p.name.encode())
         h.update(p.read_bytes())
-    target = JIT_CACHE / f"cmpc_qp_{h.hexdigest()[:20]}"
-    lib = target / LIBRARY
-    if lib.exists():
-        return lib
-    with tempfile.TemporaryDirectory(prefix="cmpc_qp_") as tmp:
-        objs, procs = [], []
-        for c_file in _sources():      # all at once: eight small files
-            obj = Path(tmp) / (c_file.stem + ".o")
-            cmd = [cc, *flags, "-fPIC", *[f"-I{d}" for d in _include_dirs()], "-c", str(c_file), "-o", str(obj)]
-            procs.append(subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
-            objs.append(str(obj))
-        if any([proc.wait() != 0 for proc in procs]):     # every one waited for
-            return None
-        if subprocess.run([cc, "-shared", *objs, "-o", str(Path(tmp) / LIBRARY), "-lm"],
-                          capture_output=True).returncode != 0:
-            return None
-        JIT_CACHE.mkdir(parents=True, exist_ok=True)
-        part = JIT_CACHE / f"{target.name}.{os.getpid()}.part"
-        shutil.rmtree(part, ignore_errors=True)
-        part.mkdir()
-        shutil.copyfile(Path(tmp) / LIBRARY, part / LIBRARY)
-        try:
-            os.rename(part, target)      # atomic: another process may have won the race
-        except OSError:
-            shutil.rmtree(part, ignore_errors=True)
-    return lib if lib.exists() else None
+    return JIT_CACHE / f"cmpc_qp_{h.hexdigest()[:20]}.so"
+
+
+def _build(cc: str, flags, scratch: Path) -> Path | None:
+    """DAQP and the wrapper compiled into ``scratch/libcmpc_qp.so`` (None when a step fails)."""
+    objs, procs = [], []
+    for c_file in _sources():      # all at once: eight small files
+        obj = scratch / (c_file.stem + ".o")
+        cmd = [cc, *flags, "-fPIC", *[f"-I{d}" for d in _include_dirs()], "-c", str(c_file), "-o", str(obj)]
+        procs.append(subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        objs.append(str(obj))
+    if any([proc.wait() != 0 for proc in procs]):     # every one waited for
+        return None
+    out = scratch / LIBRARY
+    if subprocess.run([cc, "-shared", *objs, "-o", str(out), "-lm"], capture_output=True).returncode != 0:
+        return None
+    return out
 
 
 def load(flags=QP_FLAGS):
-    """``cmpc_qp_solve`` typed (one per process), or ``None`` (no compiler, failed build)."""
+    """``cmpc_qp_solve`` typed (one per process), or ``None`` (no compiler, failed build).
+
+    The library is cached, verified and stored like the OCP's (:func:`cyclo_ocp.ocp.jit.load_cached_library`)."""
+    from ..ocp.jit import compiler, load_cached_library
+
     key = tuple(flags)
     if key not in _LOADED:
-        path = library_path(key)
+        cc = compiler()
         fn = None
-        if path is not None:
-            fn = ctypes.CDLL(str(path)).cmpc_qp_solve
-            fn.restype = ctypes.c_int
-            fn.argtypes = [ctypes.c_int, ctypes.c_int, _D, _D, _D, _D, _D, _I, ctypes.c_int, _D, _I]
+        if cc is not None:
+            lib, _ = load_cached_library(_library(key), lambda scratch: _build(cc, key, scratch), ctypes.CDLL)
+            if lib is not None:
+                fn = lib.cmpc_qp_solve
+                fn.restype = ctypes.c_int
+                fn.argtypes = [ctypes.c_int, ctypes.c_int, _D, _D, _D, _D, _D, _I, ctypes.c_int, _D, _I]
         _LOADED[key] = fn
     return _LOADED[key]
 

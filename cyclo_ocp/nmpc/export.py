@@ -183,9 +183,13 @@ def build(src: Path, flags=EXPORT_FLAGS, parallel: int | None = None) -> dict:
     return {"library": str(lib), "flags": " ".join(flags), "compile_s": time.perf_counter() - t0}
 
 
-def cached_library(nmpc, ekf, flags=EXPORT_FLAGS) -> tuple[Path, dict]:
-    """The compiled library of ``nmpc`` and ``ekf``: written, hashed, built once into the JIT cache."""
-    from ..ocp.jit import JIT_CACHE
+def cached_library(nmpc, ekf, flags=EXPORT_FLAGS) -> tuple:
+    """The compiled library of ``nmpc`` and ``ekf`` loaded (``ctypes.CDLL``) and build info:
+    written, hashed and built once into the JIT cache, checked against its checksum on every
+    load like the OCP's libraries (:func:`cyclo_ocp.ocp.jit.load_cached_library`)."""
+    import ctypes
+
+    from ..ocp.jit import JIT_CACHE, load_cached_library
 
     with tempfile.TemporaryDirectory(prefix="cmpc_") as tmp:
         info = write_library(nmpc, ekf, Path(tmp))
@@ -195,22 +199,15 @@ def cached_library(nmpc, ekf, flags=EXPORT_FLAGS) -> tuple[Path, dict]:
                 h.update(p.name.encode())
                 h.update(p.read_bytes())
         h.update((ca.__version__ + " ".join(flags) + " qp " + " ".join(QP_EXTRA_FLAGS)).encode())
-        target = JIT_CACHE / f"cmpc_{h.hexdigest()[:20]}"
-        lib = target / LIBRARY
-        if lib.exists():
-            info.update({"cached": True, "compile_s": 0.0})
-            return lib, info
-        info.update(build(Path(tmp), flags))
-        info["cached"] = False
-        JIT_CACHE.mkdir(parents=True, exist_ok=True)
-        part = JIT_CACHE / f"{target.name}.{os.getpid()}.part"
-        if part.exists():
-            shutil.rmtree(part)
-        shutil.copytree(tmp, part)
-        try:
-            os.rename(part, target)        # atomic: another process may have won the race
-        except OSError:
-            shutil.rmtree(part, ignore_errors=True)
+
+        def _build(scratch: Path) -> Path:
+            info.update(build(Path(tmp), flags))
+            return Path(info["library"])
+
+        lib, cached = load_cached_library(JIT_CACHE / f"cmpc_{h.hexdigest()[:20]}.so", _build, ctypes.CDLL)
+        info["cached"] = cached
+        if cached:
+            info["compile_s"] = 0.0
         return lib, info
 
 

@@ -367,6 +367,42 @@ def wait_for_upgrades(timeout: float = 600.0, poll: float = 0.5) -> bool:
     return True
 
 
+def load_cached_library(lib: Path, build, loader):
+    """A library cached outside :func:`jit_many` (the NMPC's C code), with the same guarantees.
+
+    ``lib`` (a file in the JIT cache) is loaded from a private copy of its verified bytes
+    (:func:`jit_files.read_verified`); when it is missing or damaged (one warning naming it)
+    ``build(scratch)`` makes it (returns the built file, or None when it cannot) and it is
+    stored with its checksum (:func:`jit_files.install`), or used for this run only when the
+    cache cannot be written (one warning). ``loader(path)`` maps the file (``ctypes.CDLL``);
+    the copy is removed after loading, the mapping stays. Returns ``(loader's result or None,
+    whether the cached library was used)``.
+    """
+    lib = Path(lib)
+    scratch = Path(tempfile.mkdtemp(prefix="cyclo_lib_"))
+    runtime.register_temporary(scratch)  # an interrupted run removes it
+    try:
+        data, why = jit_files.read_verified(lib)
+        if why is not None:
+            warnings.warn(f"JIT cache: rebuilding {lib}: {why}")
+        if data is not None:
+            path = scratch / lib.name
+            path.write_bytes(data)
+            return loader(path), True
+        path = build(scratch)
+        if path is None:
+            return None, False
+        ro = _unwritable(lib.parent)
+        if ro is None:
+            jit_files.install(path, lib)
+        else:
+            warnings.warn(f"JIT cache {lib.parent} is not writable ({ro}): {lib.name} built for this run only")
+        return loader(path), False
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+        runtime.unregister_temporary(scratch)
+
+
 def maybe_jit(fn: ca.Function, flags: tuple[str, ...] | None = None, stats: dict | None = None) -> ca.Function:
     """``fn`` compiled to a shared library (cached by a hash of its C code), else ``fn``."""
     return jit_many([fn], flags, stats)[0]
