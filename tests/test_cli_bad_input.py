@@ -264,3 +264,16 @@ def test_every_shipped_problem_and_sweep_still_loads():
         load_problem(p)
     for p in sorted((ROOT / "problems" / "sweeps").glob("*.yaml")):
         load_sweep(p)
+
+
+def test_unknown_surrogate_in_the_environment_is_bad_input(monkeypatch, tmp_path):
+    """CYCLO_OCP_CP_SURROGATE names a power form or a file; anything else is one line naming it."""
+    from cyclo_ocp.propeller import surrogate
+
+    monkeypatch.setenv(surrogate.SURROGATE_ENV, str(tmp_path / "missing.json"))
+    with pytest.raises(ProblemError) as info:
+        surrogate.default_surrogate_path()
+    (line,) = info.value.lines()
+    assert line.startswith(f"environment: {surrogate.SURROGATE_ENV}: ") and "missing.json" in line, line
+    monkeypatch.setenv(surrogate.SURROGATE_ENV, "direct")
+    assert surrogate.default_surrogate_path().name == "cp_surrogate.json"

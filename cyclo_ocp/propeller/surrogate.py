@@ -109,7 +109,14 @@ def default_surrogate_path() -> Path:
     (the energy form), unless the environment variable ``CYCLO_OCP_CP_SURROGATE`` names a
     power form ("direct") or a file; read once per process, before the first model is built."""
     choice = os.environ.get(SURROGATE_ENV, "energy")
-    return surrogate_path(choice) if choice in SURROGATE_FILES else Path(choice)
+    if choice in SURROGATE_FILES:
+        return surrogate_path(choice)
+    if not Path(choice).is_file():
+        from ..spec.errors import ProblemError   # a bad environment is bad input: one line, exit 2
+
+        raise ProblemError("environment", SURROGATE_ENV, f"{choice!r} is neither a power form "
+                           f"({', '.join(SURROGATE_FILES)}) nor a coefficient file")
+    return Path(choice)
 
 
 # --------------------------------------------------------------------------- basis
